@@ -59,13 +59,21 @@ pub fn build(
     let nb = model.stack.boundaries.len();
     let layers: Vec<Value> = (1..nb)
         .map(|b| {
-            let t: Vec<f64> = model.ring_radii.iter().map(|r| r[b] - r[b - 1]).collect();
-            let present: Vec<f64> = t.iter().copied().filter(|&x| x > 0.0).collect();
+            // Thickness on every grid ray (one per ring for a round model); a ring counts as
+            // having the layer when any of its rays does.
+            let rays = if model.is_round() { 1 } else { model.segments };
+            let t = |k: usize, j: usize| model.radius(k, b, j) - model.radius(k, b - 1, j);
+            let present: Vec<f64> = (0..model.rings.len())
+                .flat_map(|k| (0..rays).map(move |j| (k, j)))
+                .map(|(k, j)| t(k, j))
+                .filter(|&x| x > 0.0)
+                .collect();
+            let rings_with = (0..model.rings.len()).filter(|&k| (0..rays).any(|j| t(k, j) > 0.0)).count();
             json!({
                 "region": model.stack.regions[b].name(),
                 "min_thickness": present.iter().copied().fold(f64::INFINITY, f64::min).min(f64::MAX),
                 "max_thickness": present.iter().copied().fold(0.0, f64::max),
-                "present_on_rings": present.len(),
+                "present_on_rings": rings_with,
             })
         })
         .collect();
@@ -103,7 +111,8 @@ pub fn build(
         "profile": {
             "arc_length": model.rings,
             "boundaries": (0..nb).map(|b| model.stack.boundary_tag(b).map(|t| t.name()).unwrap_or_default()).collect::<Vec<_>>(),
-            "radii": (0..nb).map(|b| model.ring_radii.iter().map(|r| r[b]).collect::<Vec<f64>>()).collect::<Vec<_>>(),
+            "radii": (0..nb).map(|b| (0..model.rings.len()).map(|k| model.equivalent_radius(k, b)).collect::<Vec<f64>>()).collect::<Vec<_>>(),
+            "radii_are": if model.is_round() { "radii" } else { "equivalent radii, sqrt(area / pi), of non-circular sections" },
         },
         "loft": loft_section(case, model),
         "flow_extensions": case.loft.vessel.map(|(a, b)| json!({
@@ -195,23 +204,42 @@ fn loft_section(case: &Case, model: &Model) -> Value {
     let loft = &case.loft;
     let nb = loft.boundary_count();
     let mut per_boundary = Vec::new();
+    // A round loft is the same at every angle; another is checked on 16 rays.
+    let angles: Vec<f64> =
+        if loft.is_round() { vec![0.0] } else { (0..16).map(|j| std::f64::consts::TAU * j as f64 / 16.0).collect() };
+    // radii_at builds the interpolants of its angle, so evaluate each (s, angle) once.
+    let at_s = |s: f64| -> Vec<Vec<f64>> { angles.iter().map(|&a| loft.radii_at(s, a)).collect() };
+    let stations: Vec<Vec<Vec<f64>>> = loft.stations.iter().map(|st| at_s(st.s)).collect();
+    let between: Vec<Vec<(f64, Vec<Vec<f64>>)>> = loft
+        .stations
+        .windows(2)
+        .map(|w| {
+            (1..32)
+                .map(|k| {
+                    let s = w[0].s + (w[1].s - w[0].s) * k as f64 / 32.0;
+                    (s, at_s(s))
+                })
+                .collect()
+        })
+        .collect();
     for b in 0..nb {
         let mut at_station: f64 = 0.0;
         let mut excursion: f64 = 0.0;
         let mut where_s = 0.0;
         for (i, st) in loft.stations.iter().enumerate() {
-            let r = st.boundaries[b].size();
-            at_station = at_station.max((loft.radius(st.s, b) - r).abs());
-            if i + 1 < loft.stations.len() {
-                let nx = &loft.stations[i + 1];
-                let (lo, hi) = (r.min(nx.boundaries[b].size()), r.max(nx.boundaries[b].size()));
-                for k in 1..32 {
-                    let s = st.s + (nx.s - st.s) * k as f64 / 32.0;
-                    let v = loft.radius(s, b);
-                    let e = (lo - v).max(v - hi).max(0.0);
-                    if e > excursion {
-                        excursion = e;
-                        where_s = s;
+            for (ai, &a) in angles.iter().enumerate() {
+                let r = st.boundaries[b].radius_at(a);
+                at_station = at_station.max((stations[i][ai][b] - r).abs());
+                if i + 1 < loft.stations.len() {
+                    let rn = loft.stations[i + 1].boundaries[b].radius_at(a);
+                    let (lo, hi) = (r.min(rn), r.max(rn));
+                    for (s, radii) in &between[i] {
+                        let v = radii[ai][b];
+                        let e = (lo - v).max(v - hi).max(0.0);
+                        if e > excursion {
+                            excursion = e;
+                            where_s = *s;
+                        }
                     }
                 }
             }

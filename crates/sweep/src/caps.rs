@@ -3,23 +3,28 @@
 //! themselves (the same vertex ids), so caps and tubes share every boundary vertex and nested
 //! caps share their common rings.
 //!
-//! Interior points are laid on concentric rings spaced like the boundary's edges, so that cap
-//! triangles are close to equilateral instead of the needle fans a boundary-only triangulation
-//! of a circle gives.
+//! Interior points are laid on rings spaced like the boundary's edges, so that cap triangles
+//! are close to equilateral instead of the needle fans a boundary-only triangulation of a
+//! circle gives. Sections need not be circles: the rings follow the boundaries' radial shape
+//! (each interior ring is at a fixed fraction of the local gap between the inner and outer
+//! boundary along the ray), and where the gap narrows, as where an eccentric thrombus thins
+//! out, the rings that no longer fit are left out there. Where the gap is zero the two
+//! boundaries share their vertices, and the annulus is a crescent.
 
 use glam::DVec2;
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use std::f64::consts::TAU;
 
-/// A cap to triangulate, in its section plane's coordinates.
+/// A cap to triangulate, in its section plane's coordinates. Ring point j lies at angle
+/// 2 pi j / n from the centre, as the sampling grid puts it.
 pub struct CapInput<'a> {
     pub center: DVec2,
     /// Outer ring: plane points and their vertex ids, in increasing angle.
     pub outer: (&'a [DVec2], &'a [u32]),
-    /// Inner ring for an annulus, `None` for a disk.
+    /// Inner ring for an annulus, `None` for a disk. Where it coincides with the outer ring
+    /// (the same vertex id) its point must be the same too.
     pub inner: Option<(&'a [DVec2], &'a [u32])>,
-    pub outer_radius: f64,
-    pub inner_radius: f64,
 }
 
 /// The triangulated cap: new interior points (to be appended to the vertex pool, ids assigned
@@ -29,21 +34,54 @@ pub struct CapOutput {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// A ring's distance from the centre at any angle, linear in angle between its points (only
+/// interior points are placed with it, so the exact shape between the points is not needed).
+fn radial(center: DVec2, pts: &[DVec2]) -> impl Fn(f64) -> f64 + '_ {
+    let n = pts.len();
+    move |a: f64| {
+        let x = a.rem_euclid(TAU) / TAU * n as f64;
+        let j = (x.floor() as usize).min(n - 1);
+        let f = x - j as f64;
+        (1.0 - f) * (pts[j] - center).length() + f * (pts[(j + 1) % n] - center).length()
+    }
+}
+
 pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
     let n = cap.outer.0.len();
-    let edge = 2.0 * std::f64::consts::PI * cap.outer_radius / n as f64;
-    let gap = cap.outer_radius - cap.inner_radius;
+    let r_out = radial(cap.center, cap.outer.0);
+    let zero = |_: f64| 0.0;
+    let r_in: Box<dyn Fn(f64) -> f64 + '_> = match cap.inner {
+        Some((pts, _)) => Box::new(radial(cap.center, pts)),
+        None => Box::new(zero),
+    };
+    let angle = |j: usize| TAU * j as f64 / n as f64;
+    let mean_outer = (0..n).map(|j| r_out(angle(j))).sum::<f64>() / n as f64;
+    let edge = TAU * mean_outer / n as f64;
     // Ring spacing of an equilateral lattice with edge `edge` is edge * sqrt(3) / 2.
     let ring_step = edge * 0.866_025_403_784_438_6;
-    let interior_rings = ((gap / ring_step).round() as isize - 1).max(0) as usize;
+    // Interior rings that fit in the gap at angle a.
+    let fit = |a: f64| ((((r_out(a) - r_in(a)) / ring_step).round() as isize) - 1).max(0) as usize;
+    let rings = (0..n).map(|j| fit(angle(j))).max().unwrap_or(0);
     let mut new_points = Vec::new();
-    for i in 1..=interior_rings {
-        let rho = cap.inner_radius + gap * i as f64 / (interior_rings + 1) as f64;
-        let count = ((2.0 * std::f64::consts::PI * rho / edge).round() as usize).max(3);
+    for i in 1..=rings {
+        // The ring's mean radius sets its point count, so points stay about an edge apart.
+        let rho = (0..n)
+            .map(|j| {
+                let a = angle(j);
+                r_in(a) + (r_out(a) - r_in(a)) * i as f64 / (fit(a).max(i) + 1) as f64
+            })
+            .sum::<f64>()
+            / n as f64;
+        let count = ((TAU * rho / edge).round() as usize).max(3);
         let offset = if i % 2 == 1 { std::f64::consts::PI / count as f64 } else { 0.0 };
         for k in 0..count {
-            let a = offset + 2.0 * std::f64::consts::PI * k as f64 / count as f64;
-            new_points.push(cap.center + rho * DVec2::new(a.cos(), a.sin()));
+            let a = offset + TAU * k as f64 / count as f64;
+            let m = fit(a);
+            if i > m {
+                continue;
+            }
+            let r = r_in(a) + (r_out(a) - r_in(a)) * i as f64 / (m + 1) as f64;
+            new_points.push(cap.center + r * DVec2::new(a.cos(), a.sin()));
         }
     }
     if cap.inner.is_none() {
@@ -142,13 +180,7 @@ mod tests {
     fn disk_covers_the_polygon_ccw_with_good_triangles() {
         let n = 64;
         let (pts, ids) = ring(n, 5.0, 0);
-        let cap = CapInput {
-            center: DVec2::new(1.0, -2.0),
-            outer: (&pts, &ids),
-            inner: None,
-            outer_radius: 5.0,
-            inner_radius: 0.0,
-        };
+        let cap = CapInput { center: DVec2::new(1.0, -2.0), outer: (&pts, &ids), inner: None };
         let out = triangulate_cap(&cap, n as u32);
         let all: Vec<DVec2> = pts.iter().chain(&out.new_points).copied().collect();
         let pos = |i: u32| all[i as usize];
@@ -178,13 +210,7 @@ mod tests {
         let n = 48;
         let (op, oi) = ring(n, 6.0, 0);
         let (ip, ii) = ring(n, 4.0, n as u32);
-        let cap = CapInput {
-            center: DVec2::new(1.0, -2.0),
-            outer: (&op, &oi),
-            inner: Some((&ip, &ii)),
-            outer_radius: 6.0,
-            inner_radius: 4.0,
-        };
+        let cap = CapInput { center: DVec2::new(1.0, -2.0), outer: (&op, &oi), inner: Some((&ip, &ii)) };
         let out = triangulate_cap(&cap, 2 * n as u32);
         let all: Vec<DVec2> = op.iter().chain(&ip).chain(&out.new_points).copied().collect();
         let pos = |i: u32| all[i as usize];

@@ -11,6 +11,12 @@
 //! was given, and every station is still reproduced exactly. The outer wall, which carries the
 //! measured shape (D_max, the patient's wall area), inherits PCHIP's guarantees directly; a
 //! constant-thickness layer is an exact offset of it.
+//!
+//! Non-circular sections. Every shape is a radial function of the section angle (see
+//! `section`), so the same construction runs per angle: at angle theta the outer radius and
+//! each thickness are interpolated across the stations' values at theta. A circular loft needs
+//! one angle; any other is evaluated on the fixed angles of the sampling grid through an
+//! `AngleTable`, one interpolant per angle and boundary, built once per model.
 
 use crate::error::SweepError;
 use crate::interp::{Hermite, Interp};
@@ -26,9 +32,11 @@ pub struct Loft {
     pub stations: Vec<Station>,
     center_u: Hermite,
     center_v: Hermite,
-    /// Size of the outermost boundary.
+    /// Whether every station's every boundary is a circle, so one angle describes the loft.
+    round: bool,
+    /// Radius of the outermost boundary at angle 0 (at every angle when round).
     outer: Hermite,
-    /// `thickness[j]` is the gap between boundary j and boundary j + 1.
+    /// `thickness[j]` is the gap between boundary j and boundary j + 1, at angle 0.
     thickness: Vec<Hermite>,
     /// Arc lengths where the vessel proper starts and ends when flow extensions were added
     /// (see `extend`); surfaces before and after are tagged as extensions.
@@ -93,35 +101,15 @@ impl Loft {
                     format!("every station needs the same number of layer boundaries ({nb}, as the first)"),
                 ));
             }
-            let mut prev = 0.0;
-            for (b, shape) in st.boundaries.iter().enumerate() {
-                let r = shape.size();
-                if !r.is_finite() || r <= 0.0 {
-                    return Err(SweepError::input(
-                        format!("{}.radii[{b}]", st.name),
-                        r,
-                        "a radius must be a positive number of millimetres",
-                    ));
-                }
-                if r < prev {
-                    return Err(SweepError::input(
-                        format!("{}.radii[{b}]", st.name),
-                        r,
-                        format!("must be at least the radius inside it ({prev}); boundaries are listed from the lumen outwards"),
-                    ));
-                }
-                prev = r;
-            }
+            check_nesting(st)?;
         }
         let s: Vec<f64> = stations.iter().map(|st| st.s).collect();
         let series = |f: &dyn Fn(&Station) -> f64| -> Vec<f64> { stations.iter().map(f).collect() };
         let center_u = Hermite::new(&s, &series(&|st| st.center.x), interp);
         let center_v = Hermite::new(&s, &series(&|st| st.center.y), interp);
-        let outer = Hermite::new(&s, &series(&|st| st.boundaries[nb - 1].size()), interp);
-        let thickness = (0..nb - 1)
-            .map(|j| Hermite::new(&s, &series(&|st| st.boundaries[j + 1].size() - st.boundaries[j].size()), interp))
-            .collect();
-        Ok(Loft { centerline, frame_mode, interp, stations, center_u, center_v, outer, thickness, vessel: None })
+        let round = stations.iter().all(|st| st.boundaries.iter().all(|b| b.is_circle()));
+        let (outer, thickness) = interpolants_at(&stations, interp, 0.0);
+        Ok(Loft { centerline, frame_mode, interp, stations, center_u, center_v, round, outer, thickness, vessel: None })
     }
 
     /// Adds straight flow extensions (as CFD users add to let the inflow develop) of
@@ -207,19 +195,40 @@ impl Loft {
         self.thickness[j].eval(s).max(0.0)
     }
 
-    /// Radii of all boundaries at s, from the lumen outwards.
+    /// Whether every section is a circle (one angle describes the loft).
+    pub fn is_round(&self) -> bool {
+        self.round
+    }
+
+    /// Radii of all boundaries at s, from the lumen outwards, at angle 0 (at every angle for
+    /// a round loft; `radii_at` for another angle).
     pub fn radii(&self, s: f64) -> Vec<f64> {
-        let nb = self.boundary_count();
-        let mut r = vec![0.0; nb];
-        r[nb - 1] = self.outer.eval(s);
-        for j in (0..nb - 1).rev() {
-            r[j] = r[j + 1] - self.thickness(s, j);
-        }
-        r
+        stack_radii(&self.outer, &self.thickness, s)
     }
 
     pub fn radius(&self, s: f64, b: usize) -> f64 {
         self.radii(s)[b]
+    }
+
+    /// Radii of all boundaries at arc length s and section angle theta. For a non-round loft
+    /// this builds the interpolants at theta; the sampler uses an `AngleTable` instead.
+    pub fn radii_at(&self, s: f64, theta: f64) -> Vec<f64> {
+        if self.round {
+            return self.radii(s);
+        }
+        let (outer, thickness) = interpolants_at(&self.stations, self.interp, theta);
+        stack_radii(&outer, &thickness, s)
+    }
+
+    /// The loft's interpolants on the angles 2 pi j / n (one angle when round).
+    pub fn table(&self, n: usize) -> AngleTable {
+        if self.round {
+            return AngleTable { n, entries: vec![(self.outer.clone(), self.thickness.clone())] };
+        }
+        let entries = (0..n)
+            .map(|j| interpolants_at(&self.stations, self.interp, std::f64::consts::TAU * j as f64 / n as f64))
+            .collect();
+        AngleTable { n, entries }
     }
 
     /// Maps section-plane coordinates to space with the frame at s.
@@ -227,19 +236,31 @@ impl Loft {
         frame.origin + p.x * frame.normal + p.y * frame.binormal
     }
 
-    /// Bound on |second derivative| of any boundary radius on station interval i: how curved
-    /// the profile is there, which sets the ring spacing a chordal tolerance needs.
-    pub fn profile_curvature_on(&self, i: usize) -> f64 {
-        self.thickness.iter().map(|t| t.abs_second_derivative_on(i)).sum::<f64>()
-            + self.outer.abs_second_derivative_on(i)
+    /// Bound on |second derivative| of any boundary radius on station interval i, at any of
+    /// the table's angles: how curved the profile is there, which sets the ring spacing a
+    /// chordal tolerance needs.
+    pub fn profile_curvature_on(&self, table: &AngleTable, i: usize) -> f64 {
+        table
+            .entries
+            .iter()
+            .map(|(outer, thickness)| {
+                thickness.iter().map(|t| t.abs_second_derivative_on(i)).sum::<f64>() + outer.abs_second_derivative_on(i)
+            })
+            .fold(0.0, f64::max)
     }
 
-    /// Arc-length intervals where the C2 option's thickness had to be clamped to zero.
+    /// Where the C2 option's thickness had to be clamped to zero: per layer, the first arc
+    /// length found, on `samples` steps along and (for a non-round loft) 32 angles around.
     pub fn clamped_thickness(&self, samples: usize) -> Vec<(usize, f64)> {
         let mut out = Vec::new();
         let l = self.length();
-        for (j, t) in self.thickness.iter().enumerate() {
-            if let Some(k) = (0..=samples).find(|&k| t.eval(l * k as f64 / samples as f64) < 0.0) {
+        let table = self.table(if self.round { 1 } else { 32 });
+        for j in 0..self.thickness.len() {
+            let hit = (0..=samples).find(|&k| {
+                let s = l * k as f64 / samples as f64;
+                table.entries.iter().any(|(_, t)| t[j].eval(s) < 0.0)
+            });
+            if let Some(k) = hit {
                 out.push((j, l * k as f64 / samples as f64));
             }
         }
@@ -248,7 +269,7 @@ impl Loft {
 
     /// The interpolants in B-spline form (C1, double interior knots): the outer size, the
     /// thicknesses inwards, and the centre offsets. With the sections' rational circles this is
-    /// the NURBS description of the sweep.
+    /// the NURBS description of the sweep (of a round loft; a non-round one's are at angle 0).
     pub fn profile_hermites(&self) -> Vec<(&'static str, &Hermite)> {
         let mut v: Vec<(&'static str, &Hermite)> =
             vec![("center_u", &self.center_u), ("center_v", &self.center_v), ("outer", &self.outer)];
@@ -256,5 +277,98 @@ impl Loft {
             v.push(("thickness", t));
         }
         v
+    }
+}
+
+/// The outer radius and thickness interpolants of the stations' shapes at angle theta.
+fn interpolants_at(stations: &[Station], interp: Interp, theta: f64) -> (Hermite, Vec<Hermite>) {
+    let nb = stations[0].boundaries.len();
+    let s: Vec<f64> = stations.iter().map(|st| st.s).collect();
+    let r: Vec<Vec<f64>> =
+        stations.iter().map(|st| st.boundaries.iter().map(|b| b.radius_at(theta)).collect()).collect();
+    let outer = Hermite::new(&s, &r.iter().map(|ri| ri[nb - 1]).collect::<Vec<_>>(), interp);
+    let thickness = (0..nb - 1)
+        .map(|j| Hermite::new(&s, &r.iter().map(|ri| ri[j + 1] - ri[j]).collect::<Vec<_>>(), interp))
+        .collect();
+    (outer, thickness)
+}
+
+/// Boundary radii from the outer radius inwards, thicknesses clamped at zero (see
+/// `Loft::thickness`).
+fn stack_radii(outer: &Hermite, thickness: &[Hermite], s: f64) -> Vec<f64> {
+    let nb = thickness.len() + 1;
+    let mut r = vec![0.0; nb];
+    r[nb - 1] = outer.eval(s);
+    for j in (0..nb - 1).rev() {
+        r[j] = r[j + 1] - thickness[j].eval(s).max(0.0);
+    }
+    r
+}
+
+/// Angles at which station shapes are checked for a positive radius and nesting: fine enough
+/// to see a contour's every point between two samples at the sizes of vessels.
+const CHECK_ANGLES: usize = 1440;
+
+/// Every boundary of a station must have a positive radius and enclose the one inside it, at
+/// every angle (checked on `CHECK_ANGLES` rays and, for contours, at their points).
+fn check_nesting(st: &Station) -> Result<(), SweepError> {
+    let mut angles: Vec<f64> =
+        (0..CHECK_ANGLES).map(|j| std::f64::consts::TAU * j as f64 / CHECK_ANGLES as f64).collect();
+    if st.boundaries.iter().all(|b| b.is_circle()) {
+        angles.truncate(1);
+    }
+    for b in &st.boundaries {
+        if let crate::section::Shape::Contour { angles: a, .. } = b {
+            angles.extend_from_slice(a);
+        }
+    }
+    for &theta in &angles {
+        let mut prev = 0.0;
+        for (b, shape) in st.boundaries.iter().enumerate() {
+            let r = shape.radius_at(theta);
+            let at = if shape.is_circle() { String::new() } else { format!(" at angle {:.2} deg", theta.to_degrees()) };
+            if !r.is_finite() || r <= 0.0 {
+                return Err(SweepError::input(
+                    format!("{}.radii[{b}]", st.name),
+                    r,
+                    format!("the radius{at} must be a positive number of millimetres"),
+                ));
+            }
+            if r < prev {
+                return Err(SweepError::input(
+                    format!("{}.radii[{b}]", st.name),
+                    r,
+                    format!("the radius{at} must be at least the radius inside it ({prev}); boundaries are listed from the lumen outwards and each must enclose the one before"),
+                ));
+            }
+            prev = r;
+        }
+    }
+    Ok(())
+}
+
+/// The loft's interpolants on fixed angles: what the sampler and the volume mesher evaluate.
+/// A round loft has one entry, used for every angle.
+#[derive(Clone, Debug)]
+pub struct AngleTable {
+    n: usize,
+    entries: Vec<(Hermite, Vec<Hermite>)>,
+}
+
+impl AngleTable {
+    /// The number of angles, 2 pi j / n.
+    pub fn angles(&self) -> usize {
+        self.n
+    }
+
+    /// Radii of all boundaries at arc length s and angle index j.
+    pub fn radii(&self, s: f64, j: usize) -> Vec<f64> {
+        let (outer, thickness) = &self.entries[if self.entries.len() == 1 { 0 } else { j % self.n }];
+        stack_radii(outer, thickness, s)
+    }
+
+    /// Whether every angle has the same radii.
+    pub fn is_round(&self) -> bool {
+        self.entries.len() == 1
     }
 }

@@ -12,7 +12,7 @@
 
 use crate::caps::{triangulate_cap, CapInput};
 use crate::error::SweepError;
-use crate::loft::Loft;
+use crate::loft::{AngleTable, Loft};
 use aneumesh_core::{FaceTag, Region, Tolerances, TriMesh};
 use centerline::{Frame, FrameMode};
 use glam::{DVec2, DVec3};
@@ -130,17 +130,57 @@ pub struct Model {
     pub rings: Vec<f64>,
     pub frames: Vec<Frame>,
     pub segments: usize,
-    /// `ring_radii[k][b]`: radius of selected boundary b at ring k.
-    pub ring_radii: Vec<Vec<f64>>,
     pub ring_centers: Vec<DVec2>,
-    /// `rows[k][b]`: id of the first of the `segments` consecutive vertices of boundary b at
-    /// ring k. Equal rows mean the boundaries coincide there.
-    pub rows: Vec<Vec<u32>>,
     pub stack: LayerStack,
     pub regions: Vec<RegionSurface>,
+    /// The loft's interpolants at 2 `segments` angles: the grid's angles (even indices) and
+    /// the angles half-way between them (odd), for exact mid-edge points.
+    pub table: AngleTable,
+    /// Radius of selected boundary b at ring k and angle j, at `(k * nb + b) * segments + j`.
+    radii: Vec<f64>,
+    /// Vertex id of selected boundary b at ring k and angle j, same layout. Equal ids mean
+    /// the boundaries coincide there.
+    vids: Vec<u32>,
 }
 
 impl Model {
+    fn at(&self, k: usize, b: usize, j: usize) -> usize {
+        (k * self.stack.boundaries.len() + b) * self.segments + j % self.segments
+    }
+
+    /// Radius of selected boundary b at ring k, angle index j (the loft's, before merging).
+    pub fn radius(&self, k: usize, b: usize, j: usize) -> f64 {
+        self.radii[self.at(k, b, j)]
+    }
+
+    /// The vertex of selected boundary b at ring k, angle index j (taken modulo `segments`).
+    pub fn vid(&self, k: usize, b: usize, j: usize) -> u32 {
+        self.vids[self.at(k, b, j)]
+    }
+
+    /// Whether boundary b coincides with the boundary inside it at ring k, angle j (the layer
+    /// between them is absent there).
+    pub fn merged(&self, k: usize, b: usize, j: usize) -> bool {
+        b > 0 && self.vid(k, b, j) == self.vid(k, b - 1, j)
+    }
+
+    /// Whether every section of the model is a circle about its centre.
+    pub fn is_round(&self) -> bool {
+        self.table.is_round()
+    }
+
+    /// The radius a circle of the same area as boundary b's ring k polygon has (the radius
+    /// itself for a round model).
+    pub fn equivalent_radius(&self, k: usize, b: usize) -> f64 {
+        if self.is_round() {
+            return self.radius(k, b, 0);
+        }
+        // The trapezoid rule on the rays: half the mean squared radius times 2 pi.
+        let n = self.segments;
+        let mean_sq = (0..n).map(|j| self.radius(k, b, j).powi(2)).sum::<f64>() / n as f64;
+        mean_sq.sqrt()
+    }
+
     /// The region's surface as a standalone mesh, with the pool id of each of its vertices.
     pub fn region_mesh(&self, i: usize) -> (TriMesh, Vec<u32>) {
         let r = &self.regions[i];
@@ -175,11 +215,11 @@ pub fn ring_positions(station_s: &[f64], step: &[f64]) -> Vec<f64> {
     rings
 }
 
-/// Segments around, and the ring step along each station interval, from the resolution and
-/// the loft's size and profile curvature.
-pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, Vec<f64>) {
+/// Segments around, the ring step along each station interval, and the loft's interpolants
+/// at twice that many angles, from the resolution and the loft's size and profile curvature.
+pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, Vec<f64>, AngleTable) {
     let outer = *stack.boundaries.last().unwrap();
-    let r_max = loft.stations.iter().map(|st| st.boundaries[outer].size()).fold(0.0, f64::max);
+    let r_max = loft.stations.iter().map(|st| st.boundaries[outer].radius_range().1).fold(0.0, f64::max);
     let n = match res.segments {
         Some(n) => n,
         None => {
@@ -193,6 +233,7 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, V
             n.max(res.min_segments).div_ceil(8) * 8
         }
     };
+    let table = loft.table(2 * n);
     // Along the vessel a chord of length h over a profile of curvature k deviates k h^2 / 8
     // from it. Where the profile bends (the shoulders of the sac) rings are packed closer, so
     // the volume error along is as small as around, instead of paying for fine rings on the
@@ -201,7 +242,7 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, V
     let mut h_max = res.edge_length;
     if let Some(a) = res.max_aspect {
         let inner = stack.boundaries[0];
-        let r_min = loft.stations.iter().map(|st| st.boundaries[inner].size()).fold(f64::INFINITY, f64::min);
+        let r_min = loft.stations.iter().map(|st| st.boundaries[inner].radius_range().0).fold(f64::INFINITY, f64::min);
         h_max = h_max.min(a * 2.0 * std::f64::consts::PI * r_min / n as f64);
     }
     // On a bend the outer wall's along-chords also deviate, by about kappa (1 + r kappa) h^2 / 8
@@ -213,7 +254,7 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, V
         .map(|i| {
             let (a, b) = (loft.stations[i].s, loft.stations[i + 1].s);
             let kappa = loft.centerline.max_curvature(a, b).1;
-            let k = loft.profile_curvature_on(i) + kappa * (1.0 + r_out * kappa);
+            let k = loft.profile_curvature_on(&table, i) + kappa * (1.0 + r_out * kappa);
             if k > 0.0 {
                 h_max.min((8.0 * tol / k).sqrt())
             } else {
@@ -221,7 +262,7 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, V
             }
         })
         .collect();
-    (n, steps)
+    (n, steps, table)
 }
 
 /// Samples the loft and assembles the region surfaces of `stack`.
@@ -230,10 +271,11 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     assert_eq!(stack.regions.len(), stack.boundaries.len());
     assert_eq!(stack.regions[0], Region::Lumen);
     let tags: Vec<FaceTag> = (0..stack.boundaries.len()).map(|b| stack.boundary_tag(b)).collect::<Result<_, _>>()?;
-    let (n, steps) = grid_size(loft, stack, res);
+    let (n, steps, table) = grid_size(loft, stack, res);
     let station_s: Vec<f64> = loft.stations.iter().map(|s| s.s).collect();
     let rings = ring_positions(&station_s, &steps);
     let nb = stack.boundaries.len();
+    let nr = rings.len();
 
     // Frames on a 4x refined list: the refined samples serve the fold check, which must see
     // the curvature between rings too; every 4th is a ring frame.
@@ -249,7 +291,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
         .centerline
         .frames(&fine, loft.frame_mode)
         .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
-    check_fold(loft, stack, &fine, &fine_frames, tol)?;
+    check_fold(loft, stack, &table, &fine, &fine_frames, tol)?;
     if loft.frame_mode == FrameMode::RotationMinimising {
         // The samples above can straddle a curvature peak; check the peak of every ring
         // interval too, where the centerline itself says it is.
@@ -258,25 +300,48 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
             .centerline
             .frames(&peaks, loft.frame_mode)
             .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
-        check_fold(loft, stack, &peaks, &peak_frames, tol)?;
+        check_fold(loft, stack, &table, &peaks, &peak_frames, tol)?;
     }
     let frames: Vec<Frame> = fine_frames.iter().step_by(SUB).cloned().collect();
     debug_assert_eq!(frames.len(), rings.len());
 
-    let ring_radii: Vec<Vec<f64>> = rings
-        .iter()
-        .map(|&s| {
-            let all = loft.radii(s);
-            stack.boundaries.iter().map(|&b| all[b]).collect()
+    // Radii on the grid, (ring, boundary, angle); a round loft evaluates one angle per ring.
+    let at = |k: usize, b: usize, j: usize| (k * nb + b) * n + j % n;
+    let mut radii = vec![0.0; nr * nb * n];
+    let per_ring: Vec<Vec<f64>> = (0..nr)
+        .into_par_iter()
+        .map(|k| {
+            let mut out = vec![0.0; nb * n];
+            for j in 0..if table.is_round() { 1 } else { n } {
+                let all = table.radii(rings[k], 2 * j);
+                for (b, &sb) in stack.boundaries.iter().enumerate() {
+                    out[b * n + j] = all[sb];
+                }
+            }
+            if table.is_round() {
+                for b in 0..nb {
+                    let r = out[b * n];
+                    out[b * n..(b + 1) * n].fill(r);
+                }
+            }
+            out
         })
         .collect();
+    for (k, ring) in per_ring.into_iter().enumerate() {
+        radii[k * nb * n..(k + 1) * nb * n].copy_from_slice(&ring);
+    }
+    let radius = |k: usize, b: usize, j: usize| radii[at(k, b, j)];
     let ring_centers: Vec<DVec2> = rings.iter().map(|&s| loft.center(s)).collect();
-    for (k, r) in ring_radii.iter().enumerate() {
-        if !(r[0] > tol.zero_thickness) {
-            return Err(SweepError::Geometry(format!(
-                "the lumen radius is {} mm at arc length {} mm; it must stay positive (thinner wall layers or a larger radius fix it)",
-                r[0], rings[k]
-            )));
+    for k in 0..nr {
+        for j in 0..n {
+            if !(radius(k, 0, j) > tol.zero_thickness) {
+                return Err(SweepError::Geometry(format!(
+                    "the lumen radius is {} mm at arc length {} mm, angle {:.2} deg; it must stay positive (thinner wall layers or a larger radius fix it)",
+                    radius(k, 0, j),
+                    rings[k],
+                    angle_deg(j, n)
+                )));
+            }
         }
     }
     if !(res.ilt_cutoff.is_finite() && res.ilt_cutoff >= 0.0) {
@@ -292,134 +357,145 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
                 }
             })
             .collect();
-    let zero = |k: usize, b: usize| ring_radii[k][b] - ring_radii[k][b - 1] <= limit[b];
-    // A layer that is absent at one ring but present on both sides would pinch its surface into
-    // a non-manifold ring; refuse rather than write an invalid solid.
+    let zero = |k: usize, b: usize, j: usize| radius(k, b, j) - radius(k, b - 1, j) <= limit[b];
+    // A layer that is absent at one grid vertex but present on both sides of it, along the
+    // vessel or around it, would pinch its surface into a non-manifold ring or seam; refuse
+    // rather than write an invalid solid.
     for b in 1..nb {
-        for k in 1..rings.len().saturating_sub(1) {
-            if zero(k, b) && !zero(k - 1, b) && !zero(k + 1, b) {
-                return Err(SweepError::Geometry(format!(
-                    "layer {} has zero thickness at arc length {} mm but not on either side; it would pinch into a non-manifold ring. Give it zero thickness over an interval (two neighbouring stations) or a small positive thickness",
-                    stack.regions[b].name(),
-                    rings[k]
-                )));
+        for k in 0..nr {
+            for j in 0..n {
+                if !zero(k, b, j) {
+                    continue;
+                }
+                let along = k > 0 && k + 1 < nr && !zero(k - 1, b, j) && !zero(k + 1, b, j);
+                let around = n > 2 && !zero(k, b, (j + n - 1) % n) && !zero(k, b, (j + 1) % n);
+                if along || around {
+                    return Err(SweepError::Geometry(format!(
+                        "layer {} has zero thickness at arc length {} mm, angle {:.2} deg, but not on either side {}; it would pinch into a non-manifold surface. Give it zero thickness over an interval (two neighbouring stations, or a wider angle) or a small positive thickness",
+                        stack.regions[b].name(),
+                        rings[k],
+                        angle_deg(j, n),
+                        if along { "along the vessel" } else { "around it" }
+                    )));
+                }
             }
         }
     }
 
-    // Vertex rows. A boundary that coincides with the one inside it at a ring reuses its row.
-    let mut rows = vec![vec![0u32; nb]; rings.len()];
+    // Vertex ids. A boundary that coincides with the one inside it at a grid vertex reuses
+    // that vertex, and so takes its position.
+    let mut vids = vec![0u32; nr * nb * n];
     let mut next = 0u32;
-    for k in 0..rings.len() {
+    let mut owner: Vec<(u32, u32, u32)> = Vec::new();
+    for k in 0..nr {
         for b in 0..nb {
-            if b > 0 && zero(k, b) {
-                rows[k][b] = rows[k][b - 1];
-            } else {
-                rows[k][b] = next;
-                next += n as u32;
+            for j in 0..n {
+                vids[at(k, b, j)] = if b > 0 && zero(k, b, j) {
+                    vids[at(k, b - 1, j)]
+                } else {
+                    owner.push((k as u32, b as u32, j as u32));
+                    next += 1;
+                    next - 1
+                };
             }
         }
     }
-    let mut positions = vec![DVec3::ZERO; next as usize];
+    let vid = |k: usize, b: usize, j: usize| vids[at(k, b, j)];
     let cos_sin: Vec<DVec2> = (0..n)
         .map(|j| {
             let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
             DVec2::new(a.cos(), a.sin())
         })
         .collect();
-    // Each ring is independent: sample them in parallel, write them in ring order, so the
-    // result is the same on any number of threads.
-    let ring_points: Vec<Vec<(u32, DVec3)>> = (0..rings.len())
-        .into_par_iter()
-        .map(|k| {
-            let mut out = Vec::new();
-            for b in 0..nb {
-                if b > 0 && rows[k][b] == rows[k][b - 1] {
-                    continue;
-                }
-                for (j, cs) in cos_sin.iter().enumerate() {
-                    let p = ring_centers[k] + ring_radii[k][b] * *cs;
-                    out.push((rows[k][b] + j as u32, Loft::to_space(&frames[k], p)));
-                }
-            }
-            out
+    // Where a vertex lies in its section plane: on the ray of its angle, at the radius of the
+    // boundary that owns it (the innermost of those that share it).
+    let plane_point = |k: usize, b: usize, j: usize| {
+        let mut lo = b;
+        while lo > 0 && vid(k, lo - 1, j) == vid(k, b, j) {
+            lo -= 1;
+        }
+        ring_centers[k] + radius(k, lo, j) * cos_sin[j % n]
+    };
+    // Each vertex is independent: place them in parallel, in id order, so the result is the
+    // same on any number of threads.
+    let mut positions: Vec<DVec3> = owner
+        .par_iter()
+        .map(|&(k, b, j)| {
+            let (k, b, j) = (k as usize, b as usize, j as usize);
+            Loft::to_space(&frames[k], ring_centers[k] + radius(k, b, j) * cos_sin[j])
         })
         .collect();
-    for ring in ring_points {
-        for (id, p) in ring {
-            positions[id as usize] = p;
-        }
-    }
 
-    let vid = |k: usize, b: usize, j: usize| rows[k][b] + (j % n) as u32;
-    // Tag of boundary b's triangles on interval k: the innermost boundary whose rows coincide
-    // with b's at both rings, because coincident triangles are one surface and carry one tag.
-    let interval_tag = |k: usize, b: usize| {
+    // The two triangles of tube quad (k, j) as grid corners (ring, angle). The diagonal runs
+    // from the lower angle index at ring k to the higher at ring k + 1: (k, j)-(k + 1, j + 1),
+    // except across the seam (j = n - 1 to 0) where index 0 is the lower. One rule, by vertex
+    // index, for every quad of every layer: a volume mesher that splits prisms by the same rule
+    // gets exactly these faces, and a rule by a total order can never make the cyclic diagonals
+    // that stop a prism from splitting into three tetrahedra. Outward orientation.
+    let quad_tris = |k: usize, j: usize| -> [[(usize, usize); 3]; 2] {
+        let (a, bb, c, d) = ((k, j), (k, j + 1), (k + 1, j + 1), (k + 1, j));
+        if j + 1 == n {
+            [[a, bb, d], [bb, c, d]]
+        } else {
+            [[a, bb, c], [a, c, d]]
+        }
+    };
+    let tri_ids = |b: usize, t: &[(usize, usize); 3]| t.map(|(k, j)| vid(k, b, j));
+    // Tag of boundary b's triangle t: the innermost boundary whose vertices coincide with b's
+    // at all three corners, because coincident triangles are one surface and carry one tag.
+    let tri_tag = |b: usize, t: &[(usize, usize); 3], k: usize| {
+        let ids = tri_ids(b, t);
         let mut lo = b;
-        while lo > 0 && rows[k][lo - 1] == rows[k][b] && rows[k + 1][lo - 1] == rows[k + 1][b] {
+        while lo > 0 && tri_ids(lo - 1, t) == ids {
             lo -= 1;
         }
         extension_tag(loft, tags[lo], rings[k], rings[k + 1]).id()
     };
-    let push_strip = |tris: &mut Vec<[u32; 3]>, ids: &mut Vec<u32>, k: usize, b: usize, outward: bool| {
-        let tag = interval_tag(k, b);
-        for j in 0..n {
-            let (a, bb, c, d) = (vid(k, b, j), vid(k, b, j + 1), vid(k + 1, b, j + 1), vid(k + 1, b, j));
-            // The diagonal runs from the lower angle index at ring k to the higher at ring k + 1:
-            // (k, j)-(k + 1, j + 1), except across the seam (j = n - 1 to 0) where index 0 is
-            // the lower. One rule, by vertex index, for every quad of every layer: a volume
-            // mesher that splits prisms by the same rule gets exactly these faces, and a rule
-            // by a total order can never make the cyclic diagonals that stop a prism from
-            // splitting into three tetrahedra.
-            let seam = j + 1 == n;
-            let (t1, t2) = match (outward, seam) {
-                (true, false) => ([a, bb, c], [a, c, d]),
-                (false, false) => ([a, c, bb], [a, d, c]),
-                (true, true) => ([a, bb, d], [bb, c, d]),
-                (false, true) => ([a, d, bb], [bb, d, c]),
-            };
-            tris.push(t1);
-            tris.push(t2);
-            ids.push(tag);
-            ids.push(tag);
-        }
-    };
 
     let mut regions: Vec<RegionSurface> = Vec::new();
-    let last = rings.len() - 1;
+    let last = nr - 1;
     let mut new_points: Vec<DVec3> = Vec::new();
+    let volumes = loft_region_volumes(loft, stack, &table, &rings)?;
+    let mut partial = false;
     for (ri, &region) in stack.regions.iter().enumerate() {
         let mut tris = Vec::new();
         let mut ids = Vec::new();
         let (lo, hi) = if ri == 0 { (None, 0) } else { (Some(ri - 1), ri) };
         for k in 0..last {
-            if let Some(lo) = lo {
-                if zero(k, hi) && zero(k + 1, hi) {
-                    continue;
+            for j in 0..n {
+                for t in quad_tris(k, j) {
+                    let outer = tri_ids(hi, &t);
+                    if let Some(lo) = lo {
+                        let inner = tri_ids(lo, &t);
+                        // Coincident inner and outer triangles: the layer is absent here.
+                        if inner == outer {
+                            continue;
+                        }
+                        tris.push([inner[0], inner[2], inner[1]]);
+                        ids.push(tri_tag(lo, &t, k));
+                    }
+                    tris.push(outer);
+                    ids.push(tri_tag(hi, &t, k));
                 }
-                push_strip(&mut tris, &mut ids, k, lo, false);
             }
-            push_strip(&mut tris, &mut ids, k, hi, true);
         }
         for (end, tag) in [(0usize, FaceTag::Inlet(region)), (last, FaceTag::Outlet(region))] {
-            if lo.is_some() && zero(end, hi) {
+            if lo.is_some() && (0..n).all(|j| zero(end, hi, j)) {
                 continue;
+            }
+            if lo.is_some() && (0..n).any(|j| zero(end, hi, j)) {
+                partial = true;
             }
             let outer_ring: Vec<u32> = (0..n).map(|j| vid(end, hi, j)).collect();
             let inner_ring: Option<Vec<u32>> = lo.map(|lo| (0..n).map(|j| vid(end, lo, j)).collect());
-            let plane = |b: usize| -> Vec<DVec2> {
-                cos_sin.iter().map(|cs| ring_centers[end] + ring_radii[end][b] * *cs).collect()
-            };
-            let outer_pts = plane(hi);
-            let inner_pts = lo.map(plane);
+            let outer_pts: Vec<DVec2> = (0..n).map(|j| plane_point(end, hi, j)).collect();
+            let inner_pts: Option<Vec<DVec2>> = lo.map(|lo| (0..n).map(|j| plane_point(end, lo, j)).collect());
             let first_new = next + new_points.len() as u32;
             let cap = triangulate_cap(
                 &CapInput {
                     center: ring_centers[end],
                     outer: (&outer_pts, &outer_ring),
                     inner: inner_pts.as_deref().zip(inner_ring.as_deref()),
-                    outer_radius: ring_radii[end][hi],
-                    inner_radius: lo.map_or(0.0, |lo| ring_radii[end][lo]),
                 },
                 first_new,
             );
@@ -431,25 +507,51 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
                 ids.push(tag.id());
             }
         }
-        let loft_volume = loft_region_volume(loft, stack, &rings, ri)?;
-        regions.push(RegionSurface { region, triangles: tris, face_ids: ids, loft_volume });
+        if ri > 0 {
+            partial |= (0..nr).any(|k| {
+                let z = (0..n).filter(|&j| zero(k, hi, j)).count();
+                z > 0 && z < n
+            });
+        }
+        regions.push(RegionSurface { region, triangles: tris, face_ids: ids, loft_volume: volumes[ri] });
     }
     positions.extend(new_points);
     // Regions whose layer has zero thickness everywhere (a layer switched off) have no
     // surface; they are left out rather than written as empty files.
     regions.retain(|r| !r.triangles.is_empty());
 
-    let model =
-        Model { positions, rings, frames, segments: n, ring_radii, ring_centers, rows, stack: stack.clone(), regions };
-    if cfg!(debug_assertions) {
+    let model = Model {
+        positions,
+        rings,
+        frames,
+        segments: n,
+        ring_centers,
+        stack: stack.clone(),
+        regions,
+        table,
+        radii,
+        vids,
+    };
+    // A layer that ends part of the way round (an eccentric thrombus) has a boundary that the
+    // grid draws vertex by vertex; the local checks above keep it manifold for the patterns a
+    // smooth thickness makes, and this check proves it for the one at hand (always run, as it
+    // is cheap next to the sampling; every model in debug builds).
+    if partial || cfg!(debug_assertions) {
         for i in 0..model.regions.len() {
             let (mesh, _) = model.region_mesh(i);
             if let Err(e) = aneumesh_core::check_closed_oriented(&mesh) {
-                panic!("region {} is not a closed oriented surface: {e}", model.regions[i].region.name());
+                return Err(SweepError::Geometry(format!(
+                    "region {} is not a closed oriented surface where its layer thins out ({e}); its zero-thickness pattern is too ragged for the grid. Use a wider thrombus, a finer --segments, or --ilt-cutoff",
+                    model.regions[i].region.name()
+                )));
             }
         }
     }
     Ok(model)
+}
+
+fn angle_deg(j: usize, n: usize) -> f64 {
+    360.0 * j as f64 / n as f64
 }
 
 /// The tag of a tube surface on the ring interval [s0, s1]: its own, or its extension tag on a
@@ -470,11 +572,13 @@ pub fn extension_tag(loft: &Loft, tag: FaceTag, s0: f64, s1: f64) -> FaceTag {
 fn check_fold(
     loft: &Loft,
     stack: &LayerStack,
+    table: &AngleTable,
     s: &[f64],
     frames: &[Frame],
     tol: &Tolerances,
 ) -> Result<(), SweepError> {
     let outer = *stack.boundaries.last().unwrap();
+    let m = table.angles();
     for (k, f) in frames.iter().enumerate() {
         match loft.frame_mode {
             FrameMode::FixedZ => {
@@ -493,8 +597,22 @@ fn check_fold(
                 }
                 let nc = loft.centerline.curvature_normal(s[k]);
                 let c = loft.center(s[k]);
-                let r = loft.radius(s[k], outer);
-                let reach = c.x * nc.dot(f.normal) + c.y * nc.dot(f.binormal) + r;
+                let (nu, nv) = (nc.dot(f.normal), nc.dot(f.binormal));
+                // The farthest reach of the outer wall towards the centre of curvature. A circle
+                // reaches its radius (the curvature normal lies in the section plane); another
+                // shape reaches farthest on one of the table's rays.
+                let (reach, r) = if table.is_round() {
+                    let r = loft.radius(s[k], outer);
+                    (c.x * nu + c.y * nv + r, r)
+                } else {
+                    (0..m)
+                        .map(|j| {
+                            let a = std::f64::consts::TAU * j as f64 / m as f64;
+                            let r = table.radii(s[k], j)[outer];
+                            (c.x * nu + c.y * nv + r * (a.cos() * nu + a.sin() * nv), r)
+                        })
+                        .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+                };
                 if kappa * reach >= 1.0 - tol.fold_margin {
                     return Err(SweepError::Geometry(format!(
                         "the sweep would fold on the inner side of the bend at arc length {:.3} mm: the outer wall reaches {:.3} mm from the centerline (radius {:.3} mm) but the radius of curvature there is {:.3} mm. Smooth the centerline, reduce the radii, or use --normal z",
@@ -507,12 +625,20 @@ fn check_fold(
     Ok(())
 }
 
-/// Volume of region `ri` of the exact loft: the solid inside boundary b has volume
-/// integral of A_b(s) w(s) ds, where A_b = pi r_b^2 is the section area and w the rate at which
-/// section planes sweep volume: 1 - kappa (c . n_c) for sections perpendicular to a curved
-/// centerline with centre offset c (the section's first moment about the centerline), and
-/// dz/ds for horizontal sections (Cavalieri). Five-point Gauss-Legendre per ring interval.
-fn loft_region_volume(loft: &Loft, stack: &LayerStack, rings: &[f64], ri: usize) -> Result<f64, SweepError> {
+/// Volumes of the regions of the exact loft: the solid inside boundary b has volume
+/// integral of A_b(s) w(s) ds, where A_b is the section area and w the rate at which section
+/// planes sweep volume: 1 - kappa (m_b . n_c) / A_b for sections perpendicular to a curved
+/// centerline, with m_b the section's first moment about the centerline (c A_b for a circle of
+/// centre offset c), and dz/ds for horizontal sections (Cavalieri). Five-point Gauss-Legendre
+/// per ring interval along; around, a circle's area is exact and another shape's area and
+/// moment, integrals of r^2 / 2 and r^3 / 3 (cos, sin) over the angle, take the trapezoid rule
+/// on the table's angles, which converges exponentially for smooth periodic integrands.
+fn loft_region_volumes(
+    loft: &Loft,
+    stack: &LayerStack,
+    table: &AngleTable,
+    rings: &[f64],
+) -> Result<Vec<f64>, SweepError> {
     const GX: [f64; 5] =
         [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
     const GW: [f64; 5] = [
@@ -535,25 +661,78 @@ fn loft_region_volume(loft: &Loft, stack: &LayerStack, rings: &[f64], ri: usize)
         .centerline
         .frames(&s, loft.frame_mode)
         .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
-    let mut v = 0.0;
-    for (i, &si) in s.iter().enumerate() {
-        let radii = loft.radii(si);
-        let area = |b: usize| std::f64::consts::PI * radii[stack.boundaries[b]].powi(2);
-        let a = if ri == 0 { area(0) } else { area(ri) - area(ri - 1) };
-        let rate = match loft.frame_mode {
-            FrameMode::FixedZ => loft.centerline.tangent(si).z,
-            FrameMode::RotationMinimising => {
-                let kappa = loft.centerline.curvature(si);
-                if kappa > 0.0 {
-                    let nc = loft.centerline.curvature_normal(si);
-                    let c = loft.center(si);
-                    1.0 - kappa * (c.x * nc.dot(frames[i].normal) + c.y * nc.dot(frames[i].binormal))
-                } else {
-                    1.0
+    let nb = stack.boundaries.len();
+    let m = table.angles();
+    let cs: Vec<DVec2> = (0..m)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / m as f64;
+            DVec2::new(a.cos(), a.sin())
+        })
+        .collect();
+    // Per quadrature point, each selected boundary's section area and first moment about the
+    // centerline point, summed into the region volumes.
+    let parts: Vec<Vec<f64>> = (0..s.len())
+        .into_par_iter()
+        .map(|i| {
+            let si = s[i];
+            let c = loft.center(si);
+            let mut area = vec![0.0; nb];
+            let mut moment = vec![DVec2::ZERO; nb];
+            if table.is_round() {
+                let radii = table.radii(si, 0);
+                for b in 0..nb {
+                    area[b] = std::f64::consts::PI * radii[stack.boundaries[b]].powi(2);
+                    moment[b] = c * area[b];
+                }
+            } else {
+                let h = std::f64::consts::TAU / m as f64;
+                for (j, u) in cs.iter().enumerate() {
+                    let radii = table.radii(si, j);
+                    for b in 0..nb {
+                        let r = radii[stack.boundaries[b]];
+                        area[b] += 0.5 * h * r * r;
+                        moment[b] += (h * r * r * r / 3.0) * *u;
+                    }
+                }
+                for b in 0..nb {
+                    moment[b] += c * area[b];
                 }
             }
-        };
-        v += w[i] * a * rate;
+            let kappa_dot = |mb: DVec2| -> f64 {
+                match loft.frame_mode {
+                    FrameMode::FixedZ => 0.0,
+                    FrameMode::RotationMinimising => {
+                        let kappa = loft.centerline.curvature(si);
+                        if kappa > 0.0 {
+                            let nc = loft.centerline.curvature_normal(si);
+                            kappa * (mb.x * nc.dot(frames[i].normal) + mb.y * nc.dot(frames[i].binormal))
+                        } else {
+                            0.0
+                        }
+                    }
+                }
+            };
+            let dz = match loft.frame_mode {
+                FrameMode::FixedZ => loft.centerline.tangent(si).z,
+                FrameMode::RotationMinimising => 1.0,
+            };
+            (0..nb)
+                .map(|ri| {
+                    let (a, mo) = if ri == 0 {
+                        (area[0], moment[0])
+                    } else {
+                        (area[ri] - area[ri - 1], moment[ri] - moment[ri - 1])
+                    };
+                    w[i] * (a * dz - kappa_dot(mo))
+                })
+                .collect()
+        })
+        .collect();
+    let mut v = vec![0.0; nb];
+    for p in parts {
+        for (ri, x) in p.into_iter().enumerate() {
+            v[ri] += x;
+        }
     }
     Ok(v)
 }

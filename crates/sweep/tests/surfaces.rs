@@ -135,7 +135,7 @@ fn every_station_is_reproduced_exactly() {
         for b in 0..5 {
             let c = DVec3::new(st.center.x, st.center.y, st.s);
             for j in 0..m.segments {
-                let v = m.positions[(m.rows[k][b] + j as u32) as usize];
+                let v = m.positions[m.vid(k, b, j) as usize];
                 let r = (v - c).length();
                 let want = st.boundaries[b].size();
                 assert!((r - want).abs() <= 1e-9 * want, "{} b{b}: {r} vs {want}", st.name);
@@ -307,7 +307,7 @@ fn sampled_surface_is_the_nurbs_sweep() {
             for j in (0..m.segments).step_by(7) {
                 let theta = 2.0 * std::f64::consts::PI * j as f64 / m.segments as f64;
                 let q = circle.eval(NurbsCurve::circle_param_for_angle(theta));
-                let v = m.positions[(m.rows[k][b] + j as u32) as usize];
+                let v = m.positions[m.vid(k, b, j) as usize];
                 assert!((q - v).length() < 1e-9, "ring {k} boundary {b} angle {j}: {q} vs {v}");
             }
         }

@@ -146,7 +146,10 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), SweepError> {
             ));
         }
         let total: f64 = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).sum();
-        let r_min = model.ring_radii.iter().map(|r| r[0]).fold(f64::INFINITY, f64::min);
+        let r_min = (0..model.rings.len())
+            .flat_map(|k| (0..model.segments).map(move |j| (k, j)))
+            .map(|(k, j)| model.radius(k, 0, j))
+            .fold(f64::INFINITY, f64::min);
         // Leave at least a fifth of the radius for the core, or its elements get squeezed.
         if total >= 0.8 * r_min {
             return Err(SweepError::input(
@@ -185,7 +188,10 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     for b in 1..nb {
         let m = if regions[b] == Region::Ilt {
             ilt_count = opts.ilt_layers.unwrap_or_else(|| {
-                let t_max = model.ring_radii.iter().map(|r| r[b] - r[b - 1]).fold(0.0, f64::max);
+                let t_max = (0..nr)
+                    .flat_map(|k| (0..n).map(move |j| (k, j)))
+                    .map(|(k, j)| model.radius(k, b, j) - model.radius(k, b - 1, j))
+                    .fold(0.0, f64::max);
                 ((t_max / opts.edge_length).ceil() as usize).max(2)
             });
             ilt_count
@@ -213,13 +219,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     let core_pts: Vec<DVec2> = cos_sin.clone();
     let core_ids: Vec<u32> = (0..n).map(|j| tv(0, j)).collect();
     let core = triangulate_cap(
-        &CapInput {
-            center: DVec2::ZERO,
-            outer: (&core_pts, &core_ids),
-            inner: None,
-            outer_radius: 1.0,
-            inner_radius: 0.0,
-        },
+        &CapInput { center: DVec2::ZERO, outer: (&core_pts, &core_ids), inner: None },
         (nrow * n) as u32,
     );
     let ntemplate = nrow * n + core.new_points.len();
@@ -271,30 +271,36 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     // Per node: ring, angle index (u32::MAX for core), bitmask of layer boundaries it lies on.
     let mut info: Vec<(u32, u32, u32)> = Vec::new();
     for k in 0..nr {
-        let radii = &model.ring_radii[k];
         let base = k * ntemplate;
-        let mut prev_radius = f64::NAN;
+        let mut prev_radius = vec![f64::NAN; n];
+        // Row 0's radius on each ray, for the core's interior points.
+        let mut core_radius = vec![0.0; n];
         for (r, row) in rows.iter().enumerate() {
-            // Where the surface model merged a layer's two boundaries (zero thickness, or a
-            // thrombus under the cut-off) every row of the layer merges into the row inside,
-            // so the volume mesh has exactly the surface model's vertices.
-            let layer = match *row {
-                Row::Sub(b, _) | Row::Boundary(b) if b > 0 => Some(b),
-                _ => None,
-            };
-            let collapsed = layer.is_some_and(|b| model.rows[k][b] == model.rows[k][b - 1]);
-            let row = match *row {
-                Row::Sub(b, f) if regions[b] == Region::Ilt => {
-                    let i = (f * ilt_count as f64).round() as usize;
-                    Row::Sub(b, graded_fraction(i, ilt_count, radii[b] - radii[b - 1], opts.edge_length))
-                }
-                other => other,
-            };
-            let rad = row_radius(row, radii);
-            let bit = if let Row::Boundary(b) = row { 1u32 << b } else { 0 };
-            // Graded thrombus rows that reach the outer boundary coincide with it exactly.
-            let merge = collapsed || (r > 0 && rad == prev_radius && !matches!(row, Row::Bl(_)));
+            let bit = if let Row::Boundary(b) = *row { 1u32 << b } else { 0 };
             for j in 0..n {
+                let radii: Vec<f64> = (0..nb).map(|b| model.radius(k, b, j)).collect();
+                // Where the surface model merged a layer's two boundaries (zero thickness, or a
+                // thrombus under the cut-off) every row of the layer merges into the row inside,
+                // so the volume mesh has exactly the surface model's vertices. Merging is per
+                // ray: an eccentric thrombus is absent on some rays of a ring only.
+                let layer = match *row {
+                    Row::Sub(b, _) | Row::Boundary(b) if b > 0 => Some(b),
+                    _ => None,
+                };
+                let collapsed = layer.is_some_and(|b| model.merged(k, b, j));
+                let row = match *row {
+                    Row::Sub(b, f) if regions[b] == Region::Ilt => {
+                        let i = (f * ilt_count as f64).round() as usize;
+                        Row::Sub(b, graded_fraction(i, ilt_count, radii[b] - radii[b - 1], opts.edge_length))
+                    }
+                    other => other,
+                };
+                let rad = row_radius(row, &radii);
+                if r == 0 {
+                    core_radius[j] = rad;
+                }
+                // Graded thrombus rows that reach the outer boundary coincide with it exactly.
+                let merge = collapsed || (r > 0 && rad == prev_radius[j] && !matches!(row, Row::Bl(_)));
                 if merge {
                     let id = ids[base + tv(r - 1, j) as usize];
                     ids[base + tv(r, j) as usize] = id;
@@ -304,14 +310,18 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
                     let p = model.ring_centers[k] + rad * cos_sin[j];
                     nodes.push(Loft::to_space(&model.frames[k], p));
                     info.push((k as u32, j as u32, bit));
+                    prev_radius[j] = rad;
                 }
             }
-            if !merge {
-                prev_radius = rad;
-            }
         }
-        let r_core = row_radius(rows[0], radii);
+        // The core's template is the unit disk; each ring maps it onto row 0's polygon along
+        // the rays (radius linear in angle between the polygon's points), which is the identity
+        // scaling for a circle and keeps every triangle positive for a star-shaped section.
         for (i, p) in core.new_points.iter().enumerate() {
+            let x = p.y.atan2(p.x).rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * n as f64;
+            let j = (x.floor() as usize).min(n - 1);
+            let f = x - j as f64;
+            let r_core = (1.0 - f) * core_radius[j] + f * core_radius[(j + 1) % n];
             ids[base + nrow * n + i] = nodes.len() as u32;
             nodes.push(Loft::to_space(&model.frames[k], model.ring_centers[k] + r_core * *p));
             info.push((k as u32, u32::MAX, 0));
@@ -376,6 +386,13 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
                     let b = q.map(|t| node(k, t));
                     let top = q.map(|t| node(k + 1, t));
                     let collapsed = |f: [u32; 4]| f[0] == f[3] && f[1] == f[2];
+                    if [b, top].iter().any(|f| (f[0] == f[3]) != (f[1] == f[2])) {
+                        return Err(SweepError::input(
+                            "volume",
+                            "hex8",
+                            "a layer that ends part of the way round (an eccentric thrombus) needs tetrahedra at its edge; use --volume tet4 or tet10",
+                        ));
+                    }
                     match (collapsed(b), collapsed(top)) {
                         (true, true) => {}
                         // The inner and outer rows coincide on one ring: the hex is a wedge
@@ -430,23 +447,32 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         let r = boundary_row[b];
         let rp = if b > 0 { Some(boundary_row[b - 1]) } else { None };
         for k in 0..nr - 1 {
-            // Coincident with the boundary inside at both rings: those faces are already there,
-            // under the inner boundary's tag (the rule the surface pipeline uses).
-            if let Some(rp) = rp {
-                if node(k, tv(r, 0)) == node(k, tv(rp, 0)) && node(k + 1, tv(r, 0)) == node(k + 1, tv(rp, 0)) {
-                    continue;
-                }
-            }
             let tag = sweep::model::extension_tag(loft, tags[b], model.rings[k], model.rings[k + 1]).id();
+            let quad = |r: usize, j: usize| {
+                [node(k, tv(r, j)), node(k, tv(r, j + 1)), node(k + 1, tv(r, j + 1)), node(k + 1, tv(r, j))]
+            };
             for j in 0..n {
-                let (a, bb, c, d) =
-                    (node(k, tv(r, j)), node(k, tv(r, j + 1)), node(k + 1, tv(r, j + 1)), node(k + 1, tv(r, j)));
+                let [a, bb, c, d] = quad(r, j);
+                // A face coincident with the boundary inside is already there, under the inner
+                // boundary's tag (the rule the surface pipeline uses).
+                let inner = rp.map(|rp| quad(rp, j));
                 if opts.element == Element::Hex8 {
-                    push_quad_face(&mut quad_faces, &mut tri_faces, [a, bb, c, d], tag);
+                    if inner != Some([a, bb, c, d]) {
+                        push_quad_face(&mut quad_faces, &mut tri_faces, [a, bb, c, d], tag);
+                    }
                 } else {
-                    let (t1, t2) = if j + 1 == n { ([a, bb, d], [bb, c, d]) } else { ([a, bb, c], [a, c, d]) };
-                    for t in [t1, t2] {
-                        if !has_repeat(&t) {
+                    let split = |q: [u32; 4]| {
+                        let [a, bb, c, d] = q;
+                        if j + 1 == n {
+                            [[a, bb, d], [bb, c, d]]
+                        } else {
+                            [[a, bb, c], [a, c, d]]
+                        }
+                    };
+                    let own = split([a, bb, c, d]);
+                    let below = inner.map(split);
+                    for (i, t) in own.into_iter().enumerate() {
+                        if !has_repeat(&t) && below.map_or(true, |bl| bl[i] != t) {
                             tri_faces.conn.extend_from_slice(&t);
                             tri_faces.face_id.push(tag);
                         }
@@ -584,7 +610,8 @@ fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, 
                     let k = ka.min(kb) as usize;
                     (mid_s[k], mid_frames[k])
                 };
-                let radius = loft.radius(s, model.stack.boundaries[bsel]);
+                let radius =
+                    model.table.radii(s, (2 * ja as i64 + dj).rem_euclid(2 * n) as usize)[model.stack.boundaries[bsel]];
                 p = Loft::to_space(&frame, loft.center(s) + radius * DVec2::new(theta.cos(), theta.sin()));
             }
         }

@@ -128,9 +128,9 @@ fn check_sections(loft: &Loft, m: &Model) {
         );
         assert_eq!(m.ring_centers[k], DVec2::ZERO);
         for b in 0..m.stack.boundaries.len() {
-            let r = m.ring_radii[k][b];
+            let r = m.radius(k, b, 0);
             for j in 0..m.segments {
-                let d = m.positions[(m.rows[k][b] + j as u32) as usize] - f.origin;
+                let d = m.positions[m.vid(k, b, j) as usize] - f.origin;
                 assert!(d.dot(f.tangent).abs() < 1e-9, "ring {k} boundary {b}: vertex {j} out of the section plane");
                 assert!(
                     (d.length() - r).abs() < 1e-9 * r,
@@ -144,7 +144,7 @@ fn check_sections(loft: &Loft, m: &Model) {
     for st in &loft.stations {
         let k = m.rings.iter().position(|&s| s == st.s).unwrap_or_else(|| panic!("no ring at station {}", st.name));
         for (b, shape) in st.boundaries.iter().enumerate() {
-            assert!((m.ring_radii[k][b] - shape.size()).abs() <= 1e-12 * shape.size(), "{} b{b}", st.name);
+            assert!((m.radius(k, b, 0) - shape.size()).abs() <= 1e-12 * shape.size(), "{} b{b}", st.name);
         }
     }
 }
@@ -235,9 +235,9 @@ fn s_curve_surfaces_volumes_and_frames() {
     let k1 = m.rings.iter().position(|&s| s == s1).unwrap();
     let k2 = m.rings.iter().position(|&s| s == s_last).unwrap();
     for k in (0..=k1).chain(k2..m.rings.len()) {
-        assert_eq!(m.rows[k][0], m.rows[k][1], "ring {k}: the thrombus must be absent");
+        assert_eq!(m.vid(k, 0, 0), m.vid(k, 1, 0), "ring {k}: the thrombus must be absent");
     }
-    assert!(m.rows[k1 + 1][0] != m.rows[k1 + 1][1]);
+    assert!(m.vid(k1 + 1, 0, 0) != m.vid(k1 + 1, 1, 0));
     check_sections(&loft, &m);
     // The rotation-minimising frame does not flip at the inflection, the Frenet normal does:
     // it points along the frame normal in the first bend and against it in the second.
@@ -378,7 +378,7 @@ fn chord_tolerance_bounds_the_deviation_along_a_bend() {
     let mut worst: f64 = 0.0;
     for k in 0..m.rings.len() - 1 {
         for j in 0..m.segments {
-            let id = |k: usize| (m.rows[k][b] + j as u32) as usize;
+            let id = |k: usize| m.vid(k, b, j) as usize;
             let p = 0.5 * (m.positions[id(k)] + m.positions[id(k + 1)]);
             // Foot of p on the centerline (its section), by Newton steps on (p - C(s)) . T(s).
             let g = |s: f64| (p - cl.point(s)).dot(cl.tangent(s));
