@@ -1,0 +1,180 @@
+//! Robust booleans of closed triangle meshes: union, difference, intersection, and a plane cut.
+//!
+//! # The algorithm
+//!
+//! 1. **Validate** both inputs: finite coordinates, closed, edge- and vertex-manifold, outward
+//!    oriented, no zero-area triangles (`aneumesh_core::check_closed_oriented` and an exact
+//!    collinearity test), and build each one's edge topology ([`prepare`]).
+//! 2. **Broad phase**: a bounding-volume hierarchy over B's triangles, queried in parallel by
+//!    each triangle of A; candidates are sorted so nothing downstream depends on threads.
+//! 3. **Narrow phase** ([`narrow`]): each candidate pair is decided with exact orientation
+//!    predicates (the `robust` crate, [`predicates`]). Every intersection point is *named* by the
+//!    simplices of A and of B whose relative interiors contain it (an edge of A crossing a
+//!    triangle of B, two crossing edges, or an existing vertex lying on the other surface), so
+//!    adjacent triangles share the very same point; its coordinates are computed once from the
+//!    name, in f64. Coplanar pairs (the shared end caps of nested tubes) are decided in 2D in
+//!    their common plane and record whether their normals agree.
+//! 4. **Retriangulation** ([`retri`]): every triangle with points on it is split by spade's
+//!    constrained Delaunay triangulation in its dominant-axis projection, with its edges (and the
+//!    points on them, in one canonical order) and its intersection segments as constraints.
+//! 5. **Classification**: pieces lying on a coplanar triangle of the other input are recognised
+//!    from the points' names alone (all three corners in that triangle's closure) and tagged
+//!    "on, same" or "on, opposite". The remaining pieces are flood-filled into patches across
+//!    edges that are not intersection segments (untouched regions join through the inputs' own
+//!    edges, so a whole untouched component is one patch), and each patch is classified once by
+//!    the exact winding number of the other surface about one of its own input vertices (a
+//!    symbolically perturbed ray, so no tie ever needs an epsilon).
+//! 6. **Selection and assembly**: A's pieces outside B and B's pieces outside A for the union;
+//!    both insides for the intersection; A's outside and B's inside, reversed, for A - B. A
+//!    coincident piece is kept once (A's copy) when normals agree for the union and the
+//!    intersection, dropped for the difference, and kept only for the difference when normals
+//!    are opposite. Points where the inputs merely touch are split into one copy per fan of
+//!    triangles (see [`Boolean`]).
+//!
+//! There is no tolerance anywhere: every decision is an exact sign or a comparison of names.
+//! The one inexact step is rounding constructed points to f64 (about 1e-16 relative); if two
+//! such points round so that the 2D retriangulation cannot honour them, the boolean reports
+//! [`CsgError::Robustness`] rather than returning a broken mesh.
+//!
+//! **Architecture invariant:** depends on `aneumesh-core` only; never reads files.
+
+mod bvh;
+mod engine;
+pub mod narrow;
+pub mod predicates;
+pub mod prepare;
+pub mod retri;
+pub mod shapes;
+
+use aneumesh_core::TriMesh;
+use glam::DVec3;
+use std::fmt;
+
+/// The boolean operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Op {
+    /// Points in A or in B.
+    Union,
+    /// Points in A and not in B (A - B).
+    Difference,
+    /// Points in A and in B.
+    Intersection,
+}
+
+/// Where an output triangle came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Source {
+    /// 0 for A, 1 for B.
+    pub input: u8,
+    /// Index of the input triangle the output triangle is a piece of.
+    pub face: u32,
+}
+
+/// A boolean's result.
+///
+/// The mesh is closed, edge- and vertex-manifold, outward oriented, with no zero-area triangles,
+/// and its `face_ids` are those of the input triangles the pieces came from. Where the two
+/// inputs only touch (a vertex on a vertex, an edge along an edge) the result keeps the solids
+/// separate: the touching point gets one vertex per fan of triangles around it, all with the
+/// same coordinates, so each fan is manifold (such copies are the only place where the output's
+/// triangles touch without sharing a vertex index). An empty result is an empty mesh.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Boolean {
+    pub mesh: TriMesh,
+    /// One per output triangle.
+    pub provenance: Vec<Source>,
+}
+
+/// Why a boolean could not be computed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CsgError {
+    /// An input is not a valid closed solid boundary.
+    ///
+    /// How to fix: the message names the input (A, B) and the defect; repair the mesh (close
+    /// holes, fix orientation, remove degenerate triangles) or build it with aneumesh.
+    Invalid { input: &'static str, problem: String },
+    /// Rounded intersection points of the named input could not be triangulated consistently
+    /// (`defects` triangles affected). This is a limitation, not a user error.
+    ///
+    /// How to fix: perturb one input slightly (a rotation by 1e-9 rad) and report the case.
+    Robustness { input: &'static str, defects: u32 },
+    /// A cut plane with a zero or non-finite normal or origin.
+    ///
+    /// How to fix: give a finite origin and a non-zero normal.
+    BadPlane(String),
+}
+
+impl fmt::Display for CsgError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CsgError::Invalid { input, problem } => write!(f, "input {input} is not a closed solid: {problem}"),
+            CsgError::Robustness { input, defects } => write!(
+                f,
+                "{defects} triangles of input {input} could not be retriangulated consistently after rounding \
+                 intersection points; perturb an input slightly and report the case"
+            ),
+            CsgError::BadPlane(m) => write!(f, "bad cut plane: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for CsgError {}
+
+/// The boolean `op` of the solids bounded by `a` and `b` (see [`Boolean`] for what the result
+/// guarantees). Inputs must be closed, manifold, outward oriented and free of self-intersections
+/// (the last is not checked: it costs more than the boolean; run
+/// `aneumesh_core::intersect::find_self_intersections` on untrusted inputs). An empty mesh is
+/// accepted as the empty solid.
+pub fn boolean(a: &TriMesh, b: &TriMesh, op: Op) -> Result<Boolean, CsgError> {
+    let (pa, pb) = rayon::join(|| prepare::prepare(a, "A"), || prepare::prepare(b, "B"));
+    let (pa, pb) = (pa?, pb?);
+    engine::run(&pa, &pb, op)
+}
+
+/// Cuts `a` by the plane through `origin` with normal `normal`, keeping the part on the side
+/// opposite to `normal` (the normal points at what is removed, and is the outward normal of the
+/// cap), and caps the cut with a planar triangulation whose triangles carry `cap_face_id`.
+///
+/// It is the intersection of `a` with a triangular prism whose top face is one large triangle
+/// in the plane (so the cap lies in one exact plane, through the triangle's three rounded
+/// corners) and which encloses the rest of `a`'s bounding box below the plane.
+pub fn cut(a: &TriMesh, origin: DVec3, normal: DVec3, cap_face_id: u32) -> Result<Boolean, CsgError> {
+    if !origin.is_finite() || !normal.is_finite() || normal.length_squared() == 0.0 {
+        return Err(CsgError::BadPlane(format!("origin {origin:?}, normal {normal:?}")));
+    }
+    let Some((lo, hi)) = a.bounds() else {
+        return Ok(Boolean::default());
+    };
+    let n = normal.normalize();
+    // Every point of a's box lies within `r` of the origin, so a prism of circumradius well
+    // above r and depth above r holds all of a below the plane.
+    let r = (hi - lo).length() + (0.5 * (lo + hi) - origin).length() + 1.0;
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    let big = 4.0 * r;
+    let corner = |k: usize| {
+        let ang = std::f64::consts::TAU * k as f64 / 3.0;
+        origin + big * (ang.cos() * u + ang.sin() * v)
+    };
+    let top = [corner(0), corner(1), corner(2)];
+    let bottom = top.map(|p| p - 2.0 * r * n);
+    let mut prism = TriMesh::new();
+    prism.positions.extend_from_slice(&top);
+    prism.positions.extend_from_slice(&bottom);
+    // Top counter-clockwise about +n (u, v, n is right-handed), bottom reversed, three sides.
+    prism.push_triangle([0, 1, 2], cap_face_id);
+    prism.push_triangle([3, 5, 4], cap_face_id);
+    for k in 0..3u32 {
+        let m = (k + 1) % 3;
+        prism.push_triangle([k, 3 + k, 3 + m], cap_face_id);
+        prism.push_triangle([k, 3 + m, m], cap_face_id);
+    }
+    let mut out = boolean(a, &prism, Op::Intersection)?;
+    // Only the top face can reach a's pieces: the rest of the prism is outside a's box.
+    for (s, f) in out.provenance.iter().zip(out.mesh.face_ids.iter_mut()) {
+        if s.input == 1 {
+            *f = cap_face_id;
+        }
+    }
+    Ok(out)
+}
