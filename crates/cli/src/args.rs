@@ -144,11 +144,30 @@ pub struct IdealizedArgs {
     /// Dilation chi = D_max / D_pn.
     #[arg(long, allow_negative_numbers = true)]
     pub chi: Option<f64>,
+    /// Elliptic sac: minor / major axis ratio at the widest section, in (0, 1] (default 1: circular; areas stay AneuPy's).
+    #[arg(long = "sac-ellipticity", alias = "sac_ellipticity", allow_negative_numbers = true)]
+    pub sac_ellipticity: Option<f64>,
+    /// Direction of the sac's major axis [degrees from x towards y] (default 0).
+    #[arg(long = "sac-ellipse-angle", alias = "sac_ellipse_angle", allow_negative_numbers = true)]
+    pub sac_ellipse_angle: Option<f64>,
+    #[command(flatten)]
+    pub crescent: CrescentArgs,
     /// Which regions to write.
     #[arg(long, value_enum, default_value_t = RegionsArg::Layered)]
     pub regions: RegionsArg,
     #[command(flatten)]
     pub common: Common,
+}
+
+/// An eccentric thrombus (both modes that have one).
+#[derive(Args, Debug)]
+pub struct CrescentArgs {
+    /// Eccentric thrombus: the direction of its thickest part [degrees from the section frame's normal, x for idealized] (default: concentric).
+    #[arg(long = "ilt-angle", alias = "ilt_angle", allow_negative_numbers = true)]
+    pub ilt_angle: Option<f64>,
+    /// Angular width of the eccentric thrombus's crescent [degrees, up to 360] (default 180; needs --ilt-angle).
+    #[arg(long = "ilt-width", alias = "ilt_width", allow_negative_numbers = true)]
+    pub ilt_width: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -186,6 +205,8 @@ pub struct PatientArgs {
     /// Multiply every lumen area by this factor.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub lumen_area_scale: f64,
+    #[command(flatten)]
+    pub crescent: CrescentArgs,
     #[command(flatten)]
     pub common: Common,
 }

@@ -10,7 +10,7 @@ use serde::Deserialize;
 use serde_json::json;
 use std::path::Path;
 use sweep::cases::{self, IdealizedParams, PatientInput, RegionSet, SectionInput};
-use sweep::Interp;
+use sweep::{Interp, Shape};
 
 fn read(path: &Path, what: &str) -> Result<String, Failure> {
     std::fs::read_to_string(path)
@@ -32,6 +32,23 @@ struct IdealizedFile {
     wall_thickness_ilt: Option<f64>,
     x_shift: Option<f64>,
     y_shift: Option<f64>,
+    // aneumesh's own additions (AneuPy's files never have them).
+    sac_ellipticity: Option<f64>,
+    sac_ellipse_angle: Option<f64>,
+    ilt_angle: Option<f64>,
+    ilt_width: Option<f64>,
+}
+
+/// The crescent of an eccentric thrombus from its flags (degrees) as radians, or `None` for a
+/// concentric one; a width without an angle is an error rather than silently ignored.
+fn crescent(angle: Option<f64>, width: Option<f64>) -> Result<Option<(f64, f64)>, Failure> {
+    match (angle, width) {
+        (None, None) => Ok(None),
+        (None, Some(w)) => Err(Failure::Input(format!(
+            "ilt_width = {w}: an eccentric thrombus also needs --ilt-angle, the direction of its thickest part"
+        ))),
+        (Some(a), w) => Ok(Some((a.to_radians(), w.unwrap_or(180.0).to_radians()))),
+    }
 }
 
 fn parse_json<T: for<'de> Deserialize<'de>>(path: &Path, text: &str) -> Result<T, Failure> {
@@ -65,10 +82,20 @@ pub fn idealized_case(a: &IdealizedArgs, interp: Interp) -> Result<Case, Failure
     };
     let by_descriptors = [a.d_max, a.l_aaa, a.d_pn, a.d_dn, a.beta, a.gamma, a.chi].iter().any(Option::is_some);
     let names = region_set(a.regions);
+    let shape = cases::SacShape {
+        ellipticity: a.sac_ellipticity.or(file.sac_ellipticity).unwrap_or(1.0),
+        ellipse_angle: a.sac_ellipse_angle.or(file.sac_ellipse_angle).unwrap_or(0.0).to_radians(),
+        ilt_crescent: crescent(a.crescent.ilt_angle.or(file.ilt_angle), a.crescent.ilt_width.or(file.ilt_width))?,
+    };
     if by_descriptors {
+        if !shape.is_default() {
+            return Err(Failure::Input(
+                "sac_ellipticity / ilt_angle: shapes by descriptors are circular with a concentric thrombus; give radii to use an elliptic sac or an eccentric thrombus".into(),
+            ));
+        }
         return descriptor_case(a, &file, &p, interp, names);
     }
-    let loft = cases::idealized(&p, interp)?;
+    let loft = cases::idealized_shaped(&p, &shape, interp)?;
     // The resolved values, not the file they came from, so a cohort case and its rerun from the
     // case folder's params.json report the same inputs.
     let inputs = json!({
@@ -81,6 +108,10 @@ pub fn idealized_case(a: &IdealizedArgs, interp: Interp) -> Result<Case, Failure
         "wall_thickness_ILT": p.wall_thickness_ilt,
         "x_shift": p.x_shift,
         "y_shift": p.y_shift,
+        "sac_ellipticity": shape.ellipticity,
+        "sac_ellipse_angle": shape.ellipse_angle.to_degrees(),
+        "ilt_angle": shape.ilt_crescent.map(|c| c.0.to_degrees()),
+        "ilt_width": shape.ilt_crescent.map(|c| c.1.to_degrees()),
         "regions": format!("{:?}", a.regions).to_lowercase(),
     });
     Ok(Case { mode: "idealized", inputs, loft, stack: names.stack(), names, warnings: Vec::new() })
@@ -164,7 +195,96 @@ struct StationJson {
     origin: [f64; 3],
     normal: Option<[f64; 3]>,
     center: Option<[f64; 2]>,
-    radii: Vec<f64>,
+    /// One entry per layer boundary: a number (a circle's radius) or a shape object.
+    radii: Vec<serde_json::Value>,
+}
+
+/// One boundary of a sections file: a number is a circle's radius; an object is one of
+/// {"circle": r}, {"ellipse": [a, b], "rotation": degrees}, {"fourier": {"r0": r, "cos": [...],
+/// "sin": [...]}}, {"contour": [[u, v], ...]} (mm in the section plane about its centre) or
+/// {"offset": t}, the boundary inside moved out by t along the rays.
+fn parse_shape(v: &serde_json::Value, field: &str, inner: Option<&Shape>) -> Result<Shape, Failure> {
+    let bad = |why: &str| Failure::Input(format!("{field} = {v}: {why}"));
+    let num = |x: &serde_json::Value, what: &str| {
+        x.as_f64().ok_or_else(|| bad(&format!("{what} must be a number of millimetres")))
+    };
+    if let Some(r) = v.as_f64() {
+        return Ok(Shape::Circle { radius: r });
+    }
+    let obj = v
+        .as_object()
+        .ok_or_else(|| bad("give a radius or a shape object (circle, ellipse, fourier, contour, offset)"))?;
+    let allowed: &[&str] = if obj.contains_key("ellipse") { &["ellipse", "rotation"] } else { &[] };
+    let kind = ["circle", "ellipse", "fourier", "contour", "offset"]
+        .into_iter()
+        .find(|k| obj.contains_key(*k))
+        .ok_or_else(|| bad("unknown shape; use circle, ellipse, fourier, contour or offset"))?;
+    if let Some(k) = obj.keys().find(|k| k.as_str() != kind && !allowed.contains(&k.as_str())) {
+        return Err(bad(&format!("unknown key {k:?} for a {kind}")));
+    }
+    let x = &obj[kind];
+    match kind {
+        "circle" => Ok(Shape::Circle { radius: num(x, "the radius")? }),
+        "ellipse" => {
+            let ab = x.as_array().filter(|a| a.len() == 2).ok_or_else(|| bad("ellipse takes [a, b], its semi-axes"))?;
+            let rotation = obj.get("rotation").map(|r| num(r, "rotation (degrees)")).transpose()?.unwrap_or(0.0);
+            let (a, b) = (num(&ab[0], "a")?, num(&ab[1], "b")?);
+            if !(a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0 && rotation.is_finite()) {
+                return Err(bad("the semi-axes must be positive and the rotation finite"));
+            }
+            Ok(Shape::Ellipse { a, b, rotation: rotation.to_radians() })
+        }
+        "fourier" => {
+            let f = x.as_object().ok_or_else(|| bad("fourier takes {\"r0\": r, \"cos\": [...], \"sin\": [...]}"))?;
+            if let Some(k) = f.keys().find(|k| !["r0", "cos", "sin"].contains(&k.as_str())) {
+                return Err(bad(&format!("unknown fourier key {k:?}; use r0, cos, sin")));
+            }
+            let list = |k: &str| -> Result<Vec<f64>, Failure> {
+                match f.get(k) {
+                    None => Ok(Vec::new()),
+                    Some(a) => a
+                        .as_array()
+                        .ok_or_else(|| bad(&format!("{k} must be a list of coefficients")))?
+                        .iter()
+                        .map(|c| num(c, k))
+                        .collect(),
+                }
+            };
+            let r0 = num(f.get("r0").ok_or_else(|| bad("fourier needs r0, the mean radius"))?, "r0")?;
+            let (mut cos, mut sin) = (list("cos")?, list("sin")?);
+            let m = cos.len().max(sin.len());
+            cos.resize(m, 0.0);
+            sin.resize(m, 0.0);
+            if !cos.iter().chain(&sin).chain([&r0]).all(|c| c.is_finite()) {
+                return Err(bad("every coefficient must be finite"));
+            }
+            Ok(Shape::Fourier { r0, cos, sin })
+        }
+        "contour" => {
+            let pts = x
+                .as_array()
+                .ok_or_else(|| bad("contour takes a list of [u, v] points"))?
+                .iter()
+                .map(|p| match p.as_array().map(|a| a.as_slice()) {
+                    Some([u, v]) => Ok(DVec2::new(num(u, "u")?, num(v, "v")?)),
+                    _ => Err(bad("each contour point is [u, v] in mm")),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Shape::contour(&pts).map_err(|e| Failure::Input(format!("{field}: {e}")))
+        }
+        _ => {
+            let by = num(x, "the offset")?;
+            let base =
+                inner.ok_or_else(|| bad("the lumen (first boundary) cannot be an offset of the one inside it"))?;
+            if !(by.is_finite() && by >= 0.0) {
+                return Err(bad("the offset must be zero or a positive thickness in mm"));
+            }
+            Ok(match base {
+                Shape::Circle { radius } => Shape::Circle { radius: radius + by },
+                b => Shape::Offset { base: Box::new(b.clone()), by },
+            })
+        }
+    }
 }
 
 fn region_by_name(n: &str) -> Option<Region> {
@@ -189,15 +309,23 @@ pub fn sections_case(a: &SectionsArgs, mut interp: Interp) -> Result<Case, Failu
         .stations
         .iter()
         .enumerate()
-        .map(|(i, s)| SectionInput {
-            name: s.name.clone().unwrap_or_else(|| format!("stations[{i}]")),
-            origin: DVec3::from_array(s.origin),
-            normal: s.normal.map(DVec3::from_array),
-            center: s.center.map(DVec2::from_array).unwrap_or(DVec2::ZERO),
-            radii: s.radii.clone(),
+        .map(|(i, s)| {
+            let name = s.name.clone().unwrap_or_else(|| format!("stations[{i}]"));
+            let mut shapes: Vec<Shape> = Vec::with_capacity(s.radii.len());
+            for (b, v) in s.radii.iter().enumerate() {
+                let shape = parse_shape(v, &format!("{name}.radii[{b}]"), shapes.last())?;
+                shapes.push(shape);
+            }
+            Ok(SectionInput {
+                name,
+                origin: DVec3::from_array(s.origin),
+                normal: s.normal.map(DVec3::from_array),
+                center: s.center.map(DVec2::from_array).unwrap_or(DVec2::ZERO),
+                shapes,
+            })
         })
-        .collect();
-    let nr = input.first().map_or(0, |s| s.radii.len());
+        .collect::<Result<_, Failure>>()?;
+    let nr = input.first().map_or(0, |s| s.shapes.len());
     let layers = match &f.layers {
         Some(names) => names
             .iter()
@@ -247,6 +375,7 @@ pub fn patient_case(a: &PatientArgs, interp: Interp, tol: &Tolerances) -> Result
         lumen_area: lumen,
         frame: frame_mode(a.normal),
         wall_thickness: a.wall_thickness,
+        ilt_crescent: crescent(a.crescent.ilt_angle, a.crescent.ilt_width)?,
     };
     let mut warnings = Vec::new();
     let (loft, stack) = cases::patient(&input, interp, tol, &mut warnings)?;
@@ -257,6 +386,8 @@ pub fn patient_case(a: &PatientArgs, interp: Interp, tol: &Tolerances) -> Result
         "lumen_area": a.lumen_area.display().to_string(),
         "normal": if input.frame == FrameMode::FixedZ { "z" } else { "tangent" },
         "wall_thickness": a.wall_thickness,
+        "ilt_angle": a.crescent.ilt_angle,
+        "ilt_width": input.ilt_crescent.map(|c| c.1.to_degrees()),
         "smooth": a.smooth,
         "wall_area_scale": a.wall_area_scale,
         "lumen_area_scale": a.lumen_area_scale,

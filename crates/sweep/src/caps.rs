@@ -14,6 +14,7 @@
 use glam::DVec2;
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use std::collections::HashSet;
 use std::f64::consts::TAU;
 
 /// A cap to triangulate, in its section plane's coordinates. Ring point j lies at angle
@@ -105,22 +106,68 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
         insert(&mut cdt, &mut ids, *p, first_new_id + k as u32);
     }
 
-    let mut triangles = Vec::new();
-    for face in cdt.inner_faces() {
-        let v = face.vertices();
-        let p: Vec<DVec2> = v.iter().map(|h| DVec2::new(h.position().x, h.position().y)).collect();
-        let centroid = (p[0] + p[1] + p[2]) / 3.0;
-        // The triangulation covers the convex hull; keep what lies inside the outer ring and
-        // outside the inner one.
-        if !inside_polygon(centroid, cap.outer.0) {
-            continue;
-        }
-        if let Some((inner, _)) = cap.inner {
-            if inside_polygon(centroid, inner) {
-                continue;
+    // Which faces are the cap. The triangulation covers the convex hull; the cap is what lies
+    // left of the outer ring and right of the inner one, both running counter-clockwise. That is
+    // decided by topology, not by testing points against polygons: spade's faces are
+    // counter-clockwise, so a face holding the ring edge u -> v lies on its left and one holding
+    // v -> u on its right. (A centroid test misjudges the slivers between a contour's
+    // collinear ring points.) Faces with no ring edge take the side of their neighbours across
+    // edges that are not ring edges.
+    let ring_edges = |ring: &[u32]| -> HashSet<(u32, u32)> {
+        (0..ring.len()).map(|j| (ring[j], ring[(j + 1) % ring.len()])).collect()
+    };
+    let outer_edges = ring_edges(cap.outer.1);
+    let inner_edges = cap.inner.map(|(_, v)| ring_edges(v)).unwrap_or_default();
+    let id_of = |h: FixedVertexHandle| ids[h.index()];
+    let faces: Vec<_> = cdt.fixed_inner_faces().collect();
+    // 1 inside, 0 outside, u8::MAX not yet known.
+    let mut side = vec![u8::MAX; cdt.all_faces().len()];
+    let mut queue = Vec::new();
+    for &f in &faces {
+        let face = cdt.face(f);
+        let mut verdict: Option<bool> = None;
+        for e in face.adjacent_edges() {
+            let (u, v) = (id_of(e.from().fix()), id_of(e.to().fix()));
+            let mut judge = |ok: bool| verdict = Some(verdict.unwrap_or(true) && ok);
+            if outer_edges.contains(&(u, v)) {
+                judge(true);
+            }
+            if outer_edges.contains(&(v, u)) {
+                judge(false);
+            }
+            if inner_edges.contains(&(u, v)) {
+                judge(false);
+            }
+            if inner_edges.contains(&(v, u)) {
+                judge(true);
             }
         }
-        triangles.push([ids[v[0].fix().index()], ids[v[1].fix().index()], ids[v[2].fix().index()]]);
+        if let Some(inside) = verdict {
+            side[f.index()] = inside as u8;
+            queue.push(f);
+        }
+    }
+    while let Some(f) = queue.pop() {
+        for e in cdt.face(f).adjacent_edges() {
+            let (u, v) = (id_of(e.from().fix()), id_of(e.to().fix()));
+            let ring = [(u, v), (v, u)].iter().any(|k| outer_edges.contains(k) || inner_edges.contains(k));
+            if ring {
+                continue;
+            }
+            if let Some(g) = e.rev().face().as_inner() {
+                if side[g.fix().index()] == u8::MAX {
+                    side[g.fix().index()] = side[f.index()];
+                    queue.push(g.fix());
+                }
+            }
+        }
+    }
+    let mut triangles = Vec::new();
+    for &f in &faces {
+        if side[f.index()] == 1 {
+            let v = cdt.face(f).vertices();
+            triangles.push([id_of(v[0].fix()), id_of(v[1].fix()), id_of(v[2].fix())]);
+        }
     }
     CapOutput { new_points, triangles }
 }
@@ -135,22 +182,6 @@ fn insert(cdt: &mut Cdt, ids: &mut Vec<u32>, p: DVec2, id: u32) -> FixedVertexHa
     }
     ids[idx] = id;
     h
-}
-
-/// Even-odd point-in-polygon. Only ever asked about triangle centroids, which are never on the
-/// boundary of a constrained triangulation of that boundary, so no exact predicate is needed.
-fn inside_polygon(p: DVec2, poly: &[DVec2]) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    let mut j = n - 1;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[j]);
-        if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
-            inside = !inside;
-        }
-        j = i;
-    }
-    inside
 }
 
 #[cfg(test)]

@@ -107,6 +107,80 @@ fn non_negative(field: &str, v: f64) -> Result<(), SweepError> {
 /// thrombus thickness at 5 and half of it at 4 and 6. Intima, media and adventitia are outward
 /// offsets of the non-thrombus radius.
 pub fn idealized(p: &IdealizedParams, interp: Interp) -> Result<Loft, SweepError> {
+    idealized_shaped(p, &SacShape::default(), interp)
+}
+
+/// Beyond AneuPy's circles: an elliptic sac and an eccentric thrombus for the idealized model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SacShape {
+    /// Minor over major semi-axis of the widest section (1: circular). The ratio returns to 1
+    /// in proportion to the dilation towards the necks, and every section keeps the area of
+    /// AneuPy's circle (semi-axes r / sqrt(q) and r sqrt(q)), so radius_dilated stays the
+    /// equivalent radius.
+    pub ellipticity: f64,
+    /// Direction of the major axis, radians from the section frame's normal (x for the
+    /// idealized model's straight z axis) towards its binormal (y).
+    pub ellipse_angle: f64,
+    /// An eccentric thrombus: a crescent centred at this angle (radians, measured like
+    /// `ellipse_angle`) and this angular width (radians), `wall_thickness_ILT` thick at its
+    /// centre; `None` keeps AneuPy's concentric thrombus.
+    pub ilt_crescent: Option<(f64, f64)>,
+}
+
+impl Default for SacShape {
+    fn default() -> Self {
+        SacShape { ellipticity: 1.0, ellipse_angle: 0.0, ilt_crescent: None }
+    }
+}
+
+impl SacShape {
+    pub fn is_default(&self) -> bool {
+        *self == SacShape::default()
+    }
+
+    pub fn validate(&self) -> Result<(), SweepError> {
+        if !(self.ellipticity.is_finite() && self.ellipticity > 0.0 && self.ellipticity <= 1.0) {
+            return Err(SweepError::input(
+                "sac_ellipticity",
+                self.ellipticity,
+                "give the minor / major axis ratio of the sac, above 0 and at most 1 (1: circular)",
+            ));
+        }
+        if !self.ellipse_angle.is_finite() {
+            return Err(SweepError::input(
+                "sac_ellipse_angle",
+                self.ellipse_angle.to_degrees(),
+                "must be finite (degrees)",
+            ));
+        }
+        if let Some((angle, width)) = self.ilt_crescent {
+            if !angle.is_finite() {
+                return Err(SweepError::input("ilt_angle", angle.to_degrees(), "must be finite (degrees)"));
+            }
+            if !(width.is_finite() && width > 0.0 && width <= std::f64::consts::TAU) {
+                return Err(SweepError::input(
+                    "ilt_width",
+                    width.to_degrees(),
+                    "the thrombus's angular width must be above 0 and at most 360 degrees",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A circle, or when `by` is non-zero the base offset radially (a circle stays a circle, so
+/// a round model stays on the exact round path).
+fn offset(base: &Shape, by: f64) -> Shape {
+    match base {
+        Shape::Circle { radius } => Shape::Circle { radius: radius + by },
+        _ => Shape::Offset { base: Box::new(base.clone()), by },
+    }
+}
+
+/// `idealized` with an optional elliptic sac and eccentric thrombus.
+pub fn idealized_shaped(p: &IdealizedParams, shape: &SacShape, interp: Interp) -> Result<Loft, SweepError> {
+    shape.validate()?;
     positive("length", p.length)?;
     positive("radius_nondilated", p.radius_nondilated)?;
     positive("radius_dilated", p.radius_dilated)?;
@@ -152,14 +226,32 @@ pub fn idealized(p: &IdealizedParams, interp: Interp) -> Result<Loft, SweepError
                 5 => (p.radius_dilated, 1.0, p.wall_thickness_ilt),
                 _ => (p.radius_nondilated, 0.0, 0.0),
             };
-            let r1 = r_wall + p.wall_thickness_intima;
-            let r2 = r1 + p.wall_thickness_media;
-            let r3 = r2 + p.wall_thickness_adventitia;
+            // The dilation's share of the sac's, which scales the ellipticity.
+            let dilation = if p.radius_dilated > p.radius_nondilated {
+                (r_wall - p.radius_nondilated) / (p.radius_dilated - p.radius_nondilated)
+            } else {
+                0.0
+            };
+            let q = 1.0 - (1.0 - shape.ellipticity) * dilation;
+            let wall = if q < 1.0 {
+                Shape::Ellipse { a: r_wall / q.sqrt(), b: r_wall * q.sqrt(), rotation: shape.ellipse_angle }
+            } else {
+                Shape::Circle { radius: r_wall }
+            };
+            let lumen = match shape.ilt_crescent {
+                Some((angle, width)) if ilt > 0.0 => {
+                    Shape::Crescent { base: Box::new(wall.clone()), depth: ilt, angle, width }
+                }
+                _ => offset(&wall, -ilt),
+            };
+            let intima = offset(&wall, p.wall_thickness_intima);
+            let media = offset(&intima, p.wall_thickness_media);
+            let adventitia = offset(&media, p.wall_thickness_adventitia);
             Station {
                 name,
                 s: z,
                 center: DVec2::new(shift * p.x_shift, shift * p.y_shift),
-                boundaries: [r_wall - ilt, r_wall, r1, r2, r3].map(|radius| Shape::Circle { radius }).to_vec(),
+                boundaries: vec![lumen, wall, intima, media, adventitia],
             }
         })
         .collect();
@@ -175,7 +267,8 @@ pub struct SectionInput {
     pub origin: DVec3,
     pub normal: Option<DVec3>,
     pub center: DVec2,
-    pub radii: Vec<f64>,
+    /// Layer boundaries from the lumen wall outwards.
+    pub shapes: Vec<Shape>,
 }
 
 /// The layers a sections file gets when it does not name them, by number of radii.
@@ -203,7 +296,7 @@ pub fn sections(
     if input.len() < 2 {
         return Err(SweepError::input("stations", input.len(), "a loft needs at least 2 sections"));
     }
-    let nb = input[0].radii.len();
+    let nb = input[0].shapes.len();
     if nb == 0 || nb > 5 {
         return Err(SweepError::input(
             format!("{}.radii", input[0].name),
@@ -260,7 +353,7 @@ pub fn sections(
             name: sec.name.clone(),
             s: knots[i],
             center: sec.center,
-            boundaries: sec.radii.iter().map(|&radius| Shape::Circle { radius }).collect(),
+            boundaries: sec.shapes.clone(),
         });
     }
     let loft = Loft::new(cl, frame, stations, interp)?;
@@ -283,6 +376,24 @@ pub struct PatientInput {
     /// Wall thickness inside the measured outer wall; `None` models lumen and thrombus only
     /// (AneuPy's Lumen and ILT solids).
     pub wall_thickness: Option<f64>,
+    /// An eccentric thrombus: (angle, angular width) in radians of the crescent it fills;
+    /// `None` makes the lumen a circle concentric with the wall.
+    pub ilt_crescent: Option<(f64, f64)>,
+}
+
+/// The crescent depth whose thrombus has area `ilt_area` inside a wall circle of radius r:
+/// the thrombus between r and r - d c(theta), with c the crescent profile of width w, has
+/// area r d int(c) - d^2 / 2 int(c^2) = r d w / 2 - 3 w d^2 / 16, solved for the root below r
+/// (which exists while the area is below 5 w r^2 / 16, the crescent that reaches the centre).
+pub fn crescent_depth(r: f64, ilt_area: f64, width: f64) -> Option<f64> {
+    let (a, b, c) = (3.0 * width / 16.0, -0.5 * r * width, ilt_area);
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    // The smaller root, in the cancellation-free form 2c / (-b + sqrt(disc)).
+    let d = 2.0 * c / (-b + disc.sqrt());
+    (d < r).then_some(d)
 }
 
 /// A radius profile mapped onto arc length.
@@ -409,6 +520,9 @@ pub fn patient(
     if let Some(t) = p.wall_thickness {
         positive("wall_thickness", t)?;
     }
+    if p.ilt_crescent.is_some() {
+        SacShape { ilt_crescent: p.ilt_crescent, ..SacShape::default() }.validate()?;
+    }
     let wall = profile("wall_area", &p.wall_area, length, tol, warnings)?;
     let lumen = profile("lumen_area", &p.lumen_area, length, tol, warnings)?;
     let mut s: Vec<f64> = wall.s.iter().chain(&lumen.s).copied().collect();
@@ -440,6 +554,24 @@ pub fn patient(
             clipped.push(si);
             lum = inner_wall;
         }
+        let lumen_shape = match p.ilt_crescent {
+            Some((angle, width)) if lum < inner_wall => {
+                let area = std::f64::consts::PI * (inner_wall * inner_wall - lum * lum);
+                // Keep a fifth of the wall radius open at the crescent's centre, so the lumen
+                // stays a well-shaped section.
+                let depth = crescent_depth(inner_wall, area, width).filter(|&d| d <= 0.8 * inner_wall).ok_or_else(|| {
+                    SweepError::input(
+                        "ilt_width",
+                        width.to_degrees(),
+                        format!(
+                            "at arc length {si:.3} mm the thrombus area ({area:.3} mm^2 between the wall radius {inner_wall:.3} mm and the lumen area's radius {lum:.3} mm) does not fit in a crescent of this width leaving a fifth of the radius open; widen the crescent"
+                        ),
+                    )
+                })?;
+                Shape::Crescent { base: Box::new(Shape::Circle { radius: inner_wall }), depth, angle, width }
+            }
+            _ => Shape::Circle { radius: lum },
+        };
         let mut b = vec![lum];
         if p.wall_thickness.is_some() {
             b.push(inner_wall);
@@ -449,7 +581,9 @@ pub fn patient(
             name: format!("row {}", i + 1),
             s: si,
             center: DVec2::ZERO,
-            boundaries: b.into_iter().map(|radius| Shape::Circle { radius }).collect(),
+            boundaries: std::iter::once(lumen_shape)
+                .chain(b.into_iter().skip(1).map(|radius| Shape::Circle { radius }))
+                .collect(),
         });
     }
     if !clipped.is_empty() {

@@ -55,7 +55,17 @@ impl Hermite {
     }
 
     pub fn eval(&self, s: f64) -> f64 {
-        let i = self.interval(s);
+        self.eval_on(self.interval(s), s)
+    }
+
+    /// The knot interval that `eval` uses for s; interpolants on the same knots (one per angle
+    /// of a non-circular loft) share it, so it is looked up once for all of them.
+    pub fn locate(&self, s: f64) -> usize {
+        self.interval(s)
+    }
+
+    /// `eval` on a known interval (from `locate` on the same knots).
+    pub fn eval_on(&self, i: usize, s: f64) -> f64 {
         let h = self.x[i + 1] - self.x[i];
         let t = (s - self.x[i]) / h;
         let (_, h10, h01, h11) = basis(t);

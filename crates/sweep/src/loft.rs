@@ -371,4 +371,34 @@ impl AngleTable {
     pub fn is_round(&self) -> bool {
         self.entries.len() == 1
     }
+
+    /// Radii of all boundaries at s on every `step`-th angle, into `out` at
+    /// `(j / step) * nb + b`. The knot interval is found once for all angles (every entry has
+    /// the stations' knots), which is what makes a non-circular loft cost about what a round
+    /// one does per vertex.
+    pub fn ring(&self, s: f64, step: usize, out: &mut Vec<f64>) {
+        let nb = self.entries[0].1.len() + 1;
+        let count = self.n.div_ceil(step);
+        out.clear();
+        out.resize(count * nb, 0.0);
+        let i = self.entries[0].0.locate(s);
+        for a in 0..count {
+            let (outer, thickness) = &self.entries[if self.entries.len() == 1 { 0 } else { a * step }];
+            let r = &mut out[a * nb..(a + 1) * nb];
+            r[nb - 1] = outer.eval_on(i, s);
+            for b in (0..nb - 1).rev() {
+                r[b] = r[b + 1] - thickness[b].eval_on(i, s).max(0.0);
+            }
+        }
+    }
+
+    /// Radius of the outermost boundary at s on every `step`-th angle (the fold check's).
+    pub fn outer_ring(&self, s: f64, step: usize, out: &mut Vec<f64>) {
+        let count = self.n.div_ceil(step);
+        out.clear();
+        let i = self.entries[0].0.locate(s);
+        out.extend(
+            (0..count).map(|a| self.entries[if self.entries.len() == 1 { 0 } else { a * step }].0.eval_on(i, s)),
+        );
+    }
 }

@@ -39,8 +39,8 @@ pub struct Resolution {
     /// taller than its base splits into flat tetrahedra; 3 keeps their dihedral angles well
     /// above 10 degrees.
     pub max_aspect: Option<f64>,
-    /// A thrombus thinner than this at a ring is treated as absent there (its surfaces merge,
-    /// moving the lumen wall outwards by at most this much). 0 keeps every thrombus that has
+    /// A thrombus thinner than this at a grid vertex is treated as absent there (its surfaces
+    /// merge onto the lumen wall, moving the wall's inner surface in by at most this much). 0 keeps every thrombus that has
     /// any thickness; a small positive value trims the tangential knife edge where a thrombus
     /// ends, whose elements are otherwise thin wedges.
     pub ilt_cutoff: f64,
@@ -312,10 +312,13 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
         .into_par_iter()
         .map(|k| {
             let mut out = vec![0.0; nb * n];
+            let lb = loft.boundary_count();
+            let mut all = Vec::new();
+            // The grid's angles are the table's even ones.
+            table.ring(rings[k], 2, &mut all);
             for j in 0..if table.is_round() { 1 } else { n } {
-                let all = table.radii(rings[k], 2 * j);
                 for (b, &sb) in stack.boundaries.iter().enumerate() {
-                    out[b * n + j] = all[sb];
+                    out[b * n + j] = all[j * lb + sb];
                 }
             }
             if table.is_round() {
@@ -383,7 +386,11 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     }
 
     // Vertex ids. A boundary that coincides with the one inside it at a grid vertex reuses
-    // that vertex, and so takes its position.
+    // that vertex, which keeps the position of the innermost boundary sharing it: a thrombus
+    // under the cut-off leaves the lumen (the CFD domain) exact and moves the wall's inner
+    // surface in by at most the cut-off. (Moving the lumen out instead puts a step into the
+    // lumen wall, whose tets then lose about 8 degrees of minimum dihedral angle; the wall's
+    // tets, a layer thicker than the step, absorb it with no loss.)
     let mut vids = vec![0u32; nr * nb * n];
     let mut next = 0u32;
     let mut owner: Vec<(u32, u32, u32)> = Vec::new();
@@ -410,11 +417,8 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     // Where a vertex lies in its section plane: on the ray of its angle, at the radius of the
     // boundary that owns it (the innermost of those that share it).
     let plane_point = |k: usize, b: usize, j: usize| {
-        let mut lo = b;
-        while lo > 0 && vid(k, lo - 1, j) == vid(k, b, j) {
-            lo -= 1;
-        }
-        ring_centers[k] + radius(k, lo, j) * cos_sin[j % n]
+        let (_, owner_b, _) = owner[vid(k, b, j) as usize];
+        ring_centers[k] + radius(k, owner_b as usize, j) * cos_sin[j % n]
     };
     // Each vertex is independent: place them in parallel, in id order, so the result is the
     // same on any number of threads.
@@ -456,7 +460,8 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     let last = nr - 1;
     let mut new_points: Vec<DVec3> = Vec::new();
     let volumes = loft_region_volumes(loft, stack, &table, &rings)?;
-    let mut partial = false;
+    // Regions whose layer is absent on some rays of a ring but not all (checked below).
+    let mut partial = vec![false; nb];
     for (ri, &region) in stack.regions.iter().enumerate() {
         let mut tris = Vec::new();
         let mut ids = Vec::new();
@@ -483,9 +488,6 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
             if lo.is_some() && (0..n).all(|j| zero(end, hi, j)) {
                 continue;
             }
-            if lo.is_some() && (0..n).any(|j| zero(end, hi, j)) {
-                partial = true;
-            }
             let outer_ring: Vec<u32> = (0..n).map(|j| vid(end, hi, j)).collect();
             let inner_ring: Option<Vec<u32>> = lo.map(|lo| (0..n).map(|j| vid(end, lo, j)).collect());
             let outer_pts: Vec<DVec2> = (0..n).map(|j| plane_point(end, hi, j)).collect();
@@ -508,7 +510,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
             }
         }
         if ri > 0 {
-            partial |= (0..nr).any(|k| {
+            partial[ri] = (0..nr).any(|k| {
                 let z = (0..n).filter(|&j| zero(k, hi, j)).count();
                 z > 0 && z < n
             });
@@ -516,6 +518,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
         regions.push(RegionSurface { region, triangles: tris, face_ids: ids, loft_volume: volumes[ri] });
     }
     positions.extend(new_points);
+    let partial: Vec<Region> = stack.regions.iter().zip(&partial).filter(|(_, &p)| p).map(|(r, _)| *r).collect();
     // Regions whose layer has zero thickness everywhere (a layer switched off) have no
     // surface; they are left out rather than written as empty files.
     regions.retain(|r| !r.triangles.is_empty());
@@ -536,8 +539,8 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     // grid draws vertex by vertex; the local checks above keep it manifold for the patterns a
     // smooth thickness makes, and this check proves it for the one at hand (always run, as it
     // is cheap next to the sampling; every model in debug builds).
-    if partial || cfg!(debug_assertions) {
-        for i in 0..model.regions.len() {
+    for i in 0..model.regions.len() {
+        if partial.contains(&model.regions[i].region) || cfg!(debug_assertions) {
             let (mesh, _) = model.region_mesh(i);
             if let Err(e) = aneumesh_core::check_closed_oriented(&mesh) {
                 return Err(SweepError::Geometry(format!(
@@ -578,7 +581,10 @@ fn check_fold(
     tol: &Tolerances,
 ) -> Result<(), SweepError> {
     let outer = *stack.boundaries.last().unwrap();
-    let m = table.angles();
+    let lb = loft.boundary_count();
+    // The grid's own rays (the table's even angles).
+    let m = table.angles() / 2;
+    let mut ring = Vec::new();
     for (k, f) in frames.iter().enumerate() {
         match loft.frame_mode {
             FrameMode::FixedZ => {
@@ -605,10 +611,17 @@ fn check_fold(
                     let r = loft.radius(s[k], outer);
                     (c.x * nu + c.y * nv + r, r)
                 } else {
+                    let pick = if outer + 1 == lb {
+                        table.outer_ring(s[k], 2, &mut ring);
+                        |ring: &[f64], j: usize, _: usize, _: usize| ring[j]
+                    } else {
+                        table.ring(s[k], 2, &mut ring);
+                        |ring: &[f64], j: usize, lb: usize, outer: usize| ring[j * lb + outer]
+                    };
                     (0..m)
                         .map(|j| {
                             let a = std::f64::consts::TAU * j as f64 / m as f64;
-                            let r = table.radii(s[k], j)[outer];
+                            let r = pick(&ring, j, lb, outer);
                             (c.x * nu + c.y * nv + r * (a.cos() * nu + a.sin() * nv), r)
                         })
                         .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a })
@@ -662,7 +675,10 @@ fn loft_region_volumes(
         .frames(&s, loft.frame_mode)
         .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
     let nb = stack.boundaries.len();
-    let m = table.angles();
+    let lb = loft.boundary_count();
+    // The grid's rays (the table's even angles): the trapezoid rule on them is already far
+    // inside the mesh's own chordal error.
+    let m = table.angles() / 2;
     let cs: Vec<DVec2> = (0..m)
         .map(|j| {
             let a = std::f64::consts::TAU * j as f64 / m as f64;
@@ -678,6 +694,7 @@ fn loft_region_volumes(
             let c = loft.center(si);
             let mut area = vec![0.0; nb];
             let mut moment = vec![DVec2::ZERO; nb];
+            let mut ring = Vec::new();
             if table.is_round() {
                 let radii = table.radii(si, 0);
                 for b in 0..nb {
@@ -686,10 +703,10 @@ fn loft_region_volumes(
                 }
             } else {
                 let h = std::f64::consts::TAU / m as f64;
+                table.ring(si, 2, &mut ring);
                 for (j, u) in cs.iter().enumerate() {
-                    let radii = table.radii(si, j);
                     for b in 0..nb {
-                        let r = radii[stack.boundaries[b]];
+                        let r = ring[j * lb + stack.boundaries[b]];
                         area[b] += 0.5 * h * r * r;
                         moment[b] += (h * r * r * r / 3.0) * *u;
                     }

@@ -220,6 +220,11 @@ impl Shape {
     }
 }
 
+/// Circles of the given radii, from the lumen outwards (the common case of a section).
+pub fn circles(radii: &[f64]) -> Vec<Shape> {
+    radii.iter().map(|&radius| Shape::Circle { radius }).collect()
+}
+
 /// The crescent's profile, 1 at `angle`, falling as cos^2 to 0 at angular distance width / 2.
 pub fn crescent(theta: f64, angle: f64, width: f64) -> f64 {
     let d = (theta - angle + PI).rem_euclid(TAU) - PI;

@@ -191,7 +191,7 @@ fn aneupy_manual_example_keeps_its_necks() {
             origin: DVec3::new(0., 0., z[i]),
             normal: Some(DVec3::Z),
             center: DVec2::ZERO,
-            radii: vec![inner[i], outer[i]],
+            shapes: sweep::section::circles(&[inner[i], outer[i]]),
         })
         .collect();
     let (loft, stack) =

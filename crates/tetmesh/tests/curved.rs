@@ -46,7 +46,7 @@ fn arch(radii: [f64; 4], legs: usize) -> (Loft, LayerStack) {
             origin,
             normal: None,
             center: DVec2::ZERO,
-            radii: radii.to_vec(),
+            shapes: sweep::section::circles(&radii),
         })
         .collect();
     cases::sections(&input, &ARCH_LAYERS, FrameMode::RotationMinimising, Interp::Pchip).unwrap()
@@ -78,7 +78,7 @@ fn s_curve() -> (Loft, LayerStack) {
                 origin: DVec3::new(x, 0.0, z),
                 normal: None,
                 center: DVec2::ZERO,
-                radii: vec![9.0 - t, 9.0, 10.0],
+                shapes: sweep::section::circles(&[9.0 - t, 9.0, 10.0]),
             }
         })
         .collect();

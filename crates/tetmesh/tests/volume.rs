@@ -295,7 +295,7 @@ fn flow_extensions_are_straight_constant_tagged_and_conform() {
             origin: o,
             normal: None,
             center: glam::DVec2::ZERO,
-            radii: vec![8.0, 9.0, 10.0],
+            shapes: sweep::section::circles(&[8.0, 9.0, 10.0]),
         })
         .collect();
     let (bent, bent_stack) = cases::sections(
