@@ -361,28 +361,6 @@ fn build_side(
     let map = |v: u32| if is_a { v } else { pool.bmap[v as usize] };
     let retri: Vec<Retri> = works.par_iter().map(|(_, w)| retriangulate(w, &pool.pos)).collect();
     let defects: u32 = retri.iter().map(|r| r.defects).sum();
-    if std::env::var_os("CSG_DEBUG").is_some() {
-        for ((t, w), r) in works.iter().zip(&retri) {
-            if r.defects > 0 {
-                eprintln!(
-                    "tri {t} of {}: corners {:?} edges {:?} interior {:?} segs {:?}",
-                    if is_a { "A" } else { "B" },
-                    w.corners,
-                    w.on_edge,
-                    w.interior,
-                    w.segments
-                );
-                let all: Vec<u32> =
-                    w.corners.iter().chain(w.on_edge.iter().flatten()).chain(&w.interior).copied().collect();
-                for id in all {
-                    eprintln!(
-                        "  {id}: {:?} in_a {:x} in_b {:x}",
-                        pool.pos[id as usize], pool.in_a[id as usize], pool.in_b[id as usize]
-                    );
-                }
-            }
-        }
-    }
     if defects > 0 {
         return Err(CsgError::Robustness { defects, input: if is_a { "A" } else { "B" } });
     }
@@ -699,7 +677,14 @@ pub fn run(a: &Prepared, b: &Prepared, op: Op) -> Result<Boolean, CsgError> {
     }
     let mut pos = pool.pos;
     let on_both: Vec<bool> = pool.in_a.iter().zip(&pool.in_b).map(|(x, y)| *x != NONE && *y != NONE).collect();
-    split_pinches(&mut tris, &provenance, &mut pos, &on_both);
+    let (mut t1, mut p1) = (tris.clone(), pos.clone());
+    split_pinches(&mut t1, &provenance, &mut p1, &on_both, true);
+    if overused_edge(&t1, &on_both) {
+        split_pinches(&mut tris, &provenance, &mut pos, &on_both, false);
+    } else {
+        (tris, pos) = (t1, p1);
+    }
+    verify_near_curves(&tris, &pos, &on_both)?;
     let face_ids: Vec<u32> = provenance
         .iter()
         .map(|s| if s.input == 0 { a.mesh.face_ids[s.face as usize] } else { b.mesh.face_ids[s.face as usize] })
@@ -708,16 +693,142 @@ pub fn run(a: &Prepared, b: &Prepared, op: Op) -> Result<Boolean, CsgError> {
     Ok(Boolean { mesh, provenance })
 }
 
+type HalfUse = (u64, bool, u8, u32, u8);
+
+/// Pairs the forward uses (lower id to higher) of one edge with its backward uses so that each
+/// pair bounds one wedge of solid. With one use each that is the only pairing. With more (two
+/// solids touching along the edge, or a wedge of one reaching the other's face), the uses are
+/// ordered by angle about the edge: a forward triangle's outward normal points towards
+/// increasing angle (right-handed about the edge direction), so its solid lies just below its
+/// angle and it pairs with the use just before it, which is backward in a consistent
+/// configuration. The angles are computed in floating point; coincident faces, the only ties,
+/// have already been reduced to one copy by the selection.
+fn pair_edge_uses<'h>(
+    fwd: &[&'h HalfUse],
+    bwd: &[&'h HalfUse],
+    tris: &[[u32; 3]],
+    pos: &[DVec3],
+) -> Vec<(&'h HalfUse, &'h HalfUse)> {
+    if fwd.len() == 1 && bwd.len() == 1 {
+        return vec![(fwd[0], bwd[0])];
+    }
+    if fwd.len() == bwd.len() && !fwd.is_empty() {
+        let key = fwd[0].0;
+        let (u, v) = ((key >> 32) as usize, (key & 0xFFFF_FFFF) as usize);
+        let d = pos[v] - pos[u];
+        let r1 = d.normalize().any_orthonormal_vector();
+        let r2 = d.normalize().cross(r1);
+        let angle = |h: &HalfUse| {
+            let t = tris[h.3 as usize];
+            let w = t[(h.4 as usize + 2) % 3];
+            let e = pos[w as usize] - pos[u];
+            e.dot(r2).atan2(e.dot(r1))
+        };
+        let mut all: Vec<(f64, &HalfUse)> = fwd.iter().chain(bwd).map(|h| (angle(h), *h)).collect();
+        all.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(y.1)));
+        let n = all.len();
+        let pairs: Vec<_> = (0..n).filter(|&i| all[i].1 .1).map(|i| (all[i].1, all[(i + n - 1) % n].1)).collect();
+        if pairs.iter().all(|(_, b)| !b.1) {
+            return pairs;
+        }
+    }
+    // Not a consistent configuration (only possible after a defect upstream): pair in order so
+    // the closedness check reports the problem.
+    fwd.iter().zip(bwd).map(|(f, b)| (*f, *b)).collect()
+}
+
+/// The other pairing of an edge's uses: A's with A's and B's with B's, as if the solids had been
+/// pulled apart by an infinitesimal amount along the edge. Used where pairing by angle leaves a
+/// pinch that vertex copies cannot separate.
+fn pair_by_source<'h>(fwd: &[&'h HalfUse], bwd: &[&'h HalfUse]) -> Vec<(&'h HalfUse, &'h HalfUse)> {
+    let mut used = vec![false; bwd.len()];
+    let mut out = Vec::new();
+    for f in fwd {
+        let pick = (0..bwd.len()).find(|&m| !used[m] && bwd[m].2 == f.2).or_else(|| (0..bwd.len()).find(|&m| !used[m]));
+        if let Some(m) = pick {
+            used[m] = true;
+            out.push((*f, bwd[m]));
+        }
+    }
+    out
+}
+
+/// Step 6c: an invariant check of the output where it can go wrong. Away from the intersection
+/// curves the output is made of input triangles (or exact sub-triangles of them) and inherits
+/// the inputs' validity; every triangle that has a point on both surfaces as a corner is checked
+/// here: each of its edges used once in each direction, and no two of them intersecting (by
+/// `find_self_intersections`, exact) except where they touch only at copies of a split point. A
+/// failure is reported as [`CsgError::Robustness`] instead of returning a mesh that is not valid.
+fn verify_near_curves(tris: &[[u32; 3]], pos: &[DVec3], on_both: &[bool]) -> Result<(), CsgError> {
+    let near = |v: u32| (v as usize) >= on_both.len() || on_both[v as usize];
+    let band: Vec<[u32; 3]> = tris.iter().copied().filter(|t| t.iter().any(|&v| near(v))).collect();
+    let mut half: Vec<(u64, bool)> = Vec::new();
+    for tri in &band {
+        for k in 0..3 {
+            let (u, v) = (tri[k], tri[(k + 1) % 3]);
+            if near(u) && near(v) {
+                half.push((((u.min(v) as u64) << 32) | u.max(v) as u64, u < v));
+            }
+        }
+    }
+    half.sort_unstable();
+    let mut bad = 0u32;
+    let mut i = 0;
+    while i < half.len() {
+        let mut j = i;
+        while j < half.len() && half[j].0 == half[i].0 {
+            j += 1;
+        }
+        if j - i != 2 || half[i].1 == half[i + 1].1 {
+            bad += 1;
+        }
+        i = j;
+    }
+    if bad == 0 && !band.is_empty() {
+        let faces = vec![1; band.len()];
+        let sub = TriMesh::from_pool(pos, &band, &faces);
+        for (x, y) in aneumesh_core::intersect::find_self_intersections(&sub, 64) {
+            let (s, t) = (sub.triangles[x as usize], sub.triangles[y as usize]);
+            let at_copy =
+                s.iter().any(|&u| t.iter().any(|&v| u != v && sub.positions[u as usize] == sub.positions[v as usize]));
+            if !at_copy {
+                bad += 1;
+            }
+        }
+    }
+    if bad > 0 {
+        return Err(CsgError::Robustness { input: "the result", defects: bad });
+    }
+    Ok(())
+}
+
+/// Whether an edge at a marked point is still used by more than two triangles.
+fn overused_edge(tris: &[[u32; 3]], on_both: &[bool]) -> bool {
+    let marked = |v: u32| (v as usize) < on_both.len() && on_both[v as usize];
+    let mut keys: Vec<u64> = Vec::new();
+    for tri in tris {
+        for k in 0..3 {
+            let (u, v) = (tri[k], tri[(k + 1) % 3]);
+            // Copies made by the split are appended beyond `on_both`: they count as marked.
+            if marked(u) || marked(v) || u as usize >= on_both.len() || v as usize >= on_both.len() {
+                keys.push(((u.min(v) as u64) << 32) | u.max(v) as u64);
+            }
+        }
+    }
+    keys.sort_unstable();
+    keys.windows(3).any(|w| w[0] == w[2])
+}
+
 /// Step 6b: where the two inputs only touch (at a vertex, along an edge), the kept triangles of
 /// both meet at a point or an edge without sharing a surface there. Such points are given one
 /// copy per fan of triangles around them, and an edge used by more than two triangles is paired
-/// up by source (A's triangles with A's, B's with B's), so the output is edge- and
+/// up by angle (see `pair_edge_uses`), so the output is edge- and
 /// vertex-manifold; the copies have the same coordinates. Only points on both surfaces can be
 /// such pinches, so only their triangles are examined.
-fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, on_both: &[bool]) {
+fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, on_both: &[bool], by_angle: bool) {
     let marked = |v: u32| (v as usize) < on_both.len() && on_both[v as usize];
     // Half-edges touching a marked point: (undirected key, direction, triangle, corner).
-    let mut half: Vec<(u64, bool, u8, u32, u8)> = Vec::new();
+    let mut half: Vec<HalfUse> = Vec::new();
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
             let (u, v) = (tri[k], tri[(k + 1) % 3]);
@@ -731,6 +842,7 @@ fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, o
         return;
     }
     half.sort_unstable();
+    let tris_ro: Vec<[u32; 3]> = tris.to_vec();
     // Corner union-find: corner (t, k) is the use of tri[k] by triangle t.
     let mut dsu = Dsu((0..(tris.len() * 3) as u32).collect());
     let corner = |t: u32, k: u8| t * 3 + k as u32;
@@ -743,16 +855,11 @@ fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, o
         // Forward (lower id to higher) and backward uses, both sorted by (source, triangle).
         let fwd: Vec<_> = half[i..j].iter().filter(|h| h.1).collect();
         let bwd: Vec<_> = half[i..j].iter().filter(|h| !h.1).collect();
-        let mut used = vec![false; bwd.len()];
-        for f in &fwd {
-            // Pair with a backward use from the same input if there is one.
-            let pick =
-                (0..bwd.len()).find(|&m| !used[m] && bwd[m].2 == f.2).or_else(|| (0..bwd.len()).find(|&m| !used[m]));
-            let Some(m) = pick else { continue };
-            used[m] = true;
+        let pairs = if by_angle { pair_edge_uses(&fwd, &bwd, &tris_ro, pos) } else { pair_by_source(&fwd, &bwd) };
+        for (f, b) in pairs {
+            // Triangle f runs u -> v at corners kf, kf + 1; b runs v -> u at kb, kb + 1.
             let (tf, kf) = (f.3, f.4);
-            let (tb, kb) = (bwd[m].3, bwd[m].4);
-            // Triangle tf runs u -> v at corners kf, kf + 1; tb runs v -> u at kb, kb + 1.
+            let (tb, kb) = (b.3, b.4);
             dsu.union(corner(tf, kf), corner(tb, (kb + 1) % 3));
             dsu.union(corner(tf, (kf + 1) % 3), corner(tb, kb));
         }

@@ -1,0 +1,76 @@
+//! Every failure found by the fuzz and property tests (or while writing the others) and fixed,
+//! kept as a named test with the smallest input that showed it.
+
+mod common;
+use common::*;
+use csg::shapes::*;
+use csg::{boolean, Op};
+use glam::DVec3;
+
+fn tetra(p: [[f64; 3]; 4]) -> aneumesh_core::TriMesh {
+    let p: Vec<DVec3> = p.iter().map(|q| DVec3::from_array(*q)).collect();
+    let vol = (p[1] - p[0]).dot((p[2] - p[0]).cross(p[3] - p[0]));
+    let mut m = aneumesh_core::TriMesh { positions: p, ..Default::default() };
+    let (a, b) = if vol > 0.0 { (1, 2) } else { (2, 1) };
+    m.push_triangle([0, b, a], 1);
+    m.push_triangle([0, a, 3], 2);
+    m.push_triangle([0, 3, b], 3);
+    m.push_triangle([a, b, 3], 4);
+    m
+}
+
+/// Fuzz seed 20: an edge of B lies in a face of A with B's wedge inside A, so A - B has four
+/// triangles on that edge. Pairing them by source (A with A) left a pinch vertex copies cannot
+/// separate; they are now paired by angle about the edge, one pair per wedge of solid.
+#[test]
+fn regression_wedge_edge_lying_in_a_face() {
+    let a = tetra([[3., 2., 1.], [3., 1., 0.], [2., 0., 2.], [2., 0., 1.]]);
+    let b = tetra([[3., 1., 1.], [1., 1., 2.], [1., 0., 1.], [2., 0., 0.]]);
+    all_ops(&a, &b, "seed 20");
+}
+
+/// Fuzz seed 505: the configuration where pairing by angle leaves the pinch and pairing by
+/// source separates it; both are tried, in that order.
+#[test]
+fn regression_pinch_separated_by_source_pairing() {
+    let a = tetra([[3., 3., 0.], [3., 0., 3.], [0., 1., 2.], [3., 1., 3.]]);
+    let b = tetra([[1., 1., 3.], [3., 1., 2.], [2., 1., 2.], [0., 3., 1.]]);
+    all_ops(&a, &b, "seed 505");
+}
+
+/// Nested tubes with radii 10 and 7: an inner rim edge crosses an outer cap spoke a rounding
+/// error from the inner vertex, and the constructed crossing rounded to exactly the vertex's
+/// coordinates. spade merged the two and the triangle lost a point; such points are now merged
+/// by the boolean itself (equal coordinates), consistently for every triangle that has them.
+#[test]
+fn regression_crossing_rounds_onto_a_vertex() {
+    let outer = tube(16, 2, 10.0, 0.0, 30.0, 1);
+    let inner = tube(16, 2, 7.0, 0.0, 30.0, 4);
+    let (_, d, _) = all_ops(&outer, &inner, "nested 10 / 7");
+    assert!(rel(d, tube_volume(16, 10.0, 30.0) - tube_volume(16, 7.0, 30.0)) < 1e-9);
+}
+
+/// The same with 24 sides: the crossing rounded to one ulp beside the vertex, on the far side
+/// of the triangle's edge, so the boundary chain crossed itself in 2D. Fixed by merging
+/// constructed points within `MERGE_DISTANCE` of another point of the same triangle.
+#[test]
+fn regression_crossing_one_ulp_beside_a_vertex() {
+    let outer = tube(24, 2, 10.0, 0.0, 30.0, 1);
+    let inner = tube(24, 2, 7.0, 0.0, 30.0, 4);
+    let (u, d, i) = all_ops(&outer, &inner, "nested 24 sides");
+    let (vo, vi) = (tube_volume(24, 10.0, 30.0), tube_volume(24, 7.0, 30.0));
+    assert!(rel(u, vo) < 1e-9 && rel(d, vo - vi) < 1e-9 && rel(i, vi) < 1e-9);
+}
+
+/// Two boxes touching along an edge: the union has four triangles on that edge and the edge's
+/// end vertices are pinches, split into one copy per solid.
+#[test]
+fn regression_edge_contact_union_is_two_manifold_solids() {
+    let a = cuboid(v(0., 0., 0.), v(1., 1., 1.), 1);
+    let b = cuboid(v(1., 1., 0.), v(2., 2., 1.), 2);
+    let out = boolean(&a, &b, Op::Union).unwrap();
+    let vol = check_output(&out, &a, &b, "edge contact");
+    assert!(rel(vol, 2.0) < 1e-12);
+    // 8 + 8 corners, the two on the shared edge duplicated rather than shared.
+    assert_eq!(out.mesh.positions.len(), 16);
+}
