@@ -31,6 +31,10 @@ pub enum Command {
     Cohort(CohortArgs),
     /// Render preview.png of a finished case folder (needs its report.json and STL surfaces).
     Preview(PreviewArgs),
+    /// Union, difference or intersection of two closed STL solids (exact predicates; output closed, manifold, oriented).
+    Boolean(BooleanArgs),
+    /// Cut a closed STL solid by a plane, keeping the side opposite to the normal, and cap the cut.
+    Cut(CutArgs),
 }
 
 #[derive(Args, Debug)]
@@ -340,4 +344,58 @@ pub enum NormalArg {
 pub enum InterpArg {
     Pchip,
     C2,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OpArg {
+    Union,
+    Difference,
+    Intersection,
+}
+
+/// Options shared by `boolean` and `cut`.
+#[derive(Args, Debug)]
+pub struct CsgOutArgs {
+    /// Output STL file. ASCII with full f64 precision and one solid per source ("a", "b", "cap") unless --binary.
+    #[arg(long, short, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Write binary STL (coordinates rounded to f32 by the format) instead of ASCII.
+    #[arg(long)]
+    pub binary: bool,
+    /// Also write a JSON report: volumes [mm^3], triangle counts, time [s].
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// Worker threads (default: all cores). The output is identical for any count.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Print a summary on stderr.
+    #[arg(long, short)]
+    pub verbose: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BooleanArgs {
+    /// First solid, A (STL, binary or ASCII; closed and outward oriented). Lengths in mm.
+    pub a: PathBuf,
+    /// Second solid, B.
+    pub b: PathBuf,
+    /// The operation; difference is A - B.
+    #[arg(long, value_enum)]
+    pub op: OpArg,
+    #[command(flatten)]
+    pub output: CsgOutArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CutArgs {
+    /// The solid to cut (STL, closed and outward oriented). Lengths in mm.
+    pub input: PathBuf,
+    /// A point of the cut plane, "x,y,z" [mm].
+    #[arg(long, allow_negative_numbers = true)]
+    pub origin: String,
+    /// The plane's normal, "x,y,z": it points at the part that is removed.
+    #[arg(long, allow_negative_numbers = true)]
+    pub normal: String,
+    #[command(flatten)]
+    pub output: CsgOutArgs,
 }

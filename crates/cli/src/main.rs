@@ -4,6 +4,7 @@
 //! whole run succeeded.
 
 mod args;
+mod boolean;
 mod cohort;
 mod config;
 mod preview;
@@ -77,6 +78,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Sections(a) => (config::sections_case(a, interp(a.common.interp))?, &a.common),
         Command::Patient(a) => (config::patient_case(a, interp(a.common.interp), &tol)?, &a.common),
         Command::Cohort(a) => return cohort::run(a),
+        Command::Boolean(_) | Command::Cut(_) => return boolean::run(&cli.command),
         Command::Preview(a) => {
             if a.width < 64 || a.height < 64 || a.width > 8192 || a.height > 8192 {
                 return Err(Failure::Input(format!(

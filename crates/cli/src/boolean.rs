@@ -1,0 +1,183 @@
+//! `aneumesh boolean` and `aneumesh cut`: mesh booleans of STL solids through the `csg` crate.
+//!
+//! Inputs are read whole, validated by the boolean (a defect names the file), and the result is
+//! written through an `OutputSet`, so a failed run writes nothing. Pieces of A carry face id 1,
+//! pieces of B 2, a cut's cap 3; the ASCII STL has one solid per id ("a", "b", "cap").
+
+use crate::args::{Command, CsgOutArgs, OpArg};
+use crate::Failure;
+use aneumesh_core::TriMesh;
+use aneumesh_io::{OutputSet, Surface};
+use csg::{CsgError, Op};
+use glam::DVec3;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const FACE_A: u32 = 1;
+const FACE_B: u32 = 2;
+const FACE_CAP: u32 = 3;
+
+fn face_name(id: u32) -> String {
+    match id {
+        FACE_A => "a".into(),
+        FACE_B => "b".into(),
+        FACE_CAP => "cap".into(),
+        _ => format!("face_{id}"),
+    }
+}
+
+fn read(path: &Path, face: u32) -> Result<TriMesh, Failure> {
+    let bytes = std::fs::read(path).map_err(|e| Failure::Input(format!("{}: cannot read: {e}", path.display())))?;
+    let mut m = aneumesh_io::read::read_stl(&bytes)
+        .map_err(|e| Failure::Input(format!("{}: not a valid STL: {e}", path.display())))?;
+    m.face_ids.iter_mut().for_each(|f| *f = face);
+    Ok(m)
+}
+
+/// Parses "x,y,z" for the field `name`.
+fn vec3(name: &str, text: &str) -> Result<DVec3, Failure> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let bad = || Failure::Input(format!("{name} = {text:?}: give three finite numbers as x,y,z"));
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut v = [0.0; 3];
+    for (x, p) in v.iter_mut().zip(parts) {
+        *x = p.parse::<f64>().map_err(|_| bad())?;
+        if !x.is_finite() {
+            return Err(bad());
+        }
+    }
+    Ok(DVec3::from_array(v))
+}
+
+/// Maps a boolean's error to the exit code convention; `files` names the inputs A, B.
+fn failure(e: CsgError, files: &[&Path]) -> Failure {
+    match e {
+        CsgError::Invalid { input, problem } => {
+            let file = if input == "B" { files.get(1) } else { files.first() };
+            Failure::Input(format!("{}: {problem}", file.map(|f| f.display().to_string()).unwrap_or_default()))
+        }
+        CsgError::BadPlane(m) => Failure::Input(format!("cut plane: {m}")),
+        e @ CsgError::Robustness { .. } => Failure::Geometry(e.to_string()),
+    }
+}
+
+pub fn run(cmd: &Command) -> Result<(), Failure> {
+    let out_args = match cmd {
+        Command::Boolean(a) => &a.output,
+        Command::Cut(a) => &a.output,
+        _ => unreachable!("only boolean and cut reach here"),
+    };
+    if out_args.threads == Some(0) {
+        return Err(Failure::Input("threads = 0: give at least 1 thread".into()));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(out_args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Failure::Geometry(format!("cannot start {:?} worker threads: {e}", out_args.threads)))?;
+    pool.install(|| run_in_pool(cmd, out_args))
+}
+
+fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
+    let t0 = Instant::now();
+    let (result, inputs, op_name, t_read, t_op) = match cmd {
+        Command::Boolean(a) => {
+            let (ma, mb) = (read(&a.a, FACE_A)?, read(&a.b, FACE_B)?);
+            let t_read = t0.elapsed().as_secs_f64();
+            let op = match a.op {
+                OpArg::Union => Op::Union,
+                OpArg::Difference => Op::Difference,
+                OpArg::Intersection => Op::Intersection,
+            };
+            let t = Instant::now();
+            let r = csg::boolean(&ma, &mb, op).map_err(|e| failure(e, &[&a.a, &a.b]))?;
+            let t_op = t.elapsed().as_secs_f64();
+            let inputs = vec![summary(&a.a, &ma), summary(&a.b, &mb)];
+            (r, inputs, format!("{:?}", a.op).to_lowercase(), t_read, t_op)
+        }
+        Command::Cut(a) => {
+            let origin = vec3("origin", &a.origin)?;
+            let normal = vec3("normal", &a.normal)?;
+            if normal.length_squared() == 0.0 {
+                return Err(Failure::Input(format!("normal = {:?}: the normal must not be zero", a.normal)));
+            }
+            let m = read(&a.input, FACE_A)?;
+            let t_read = t0.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let r = csg::cut(&m, origin, normal, FACE_CAP).map_err(|e| failure(e, &[&a.input]))?;
+            let t_op = t.elapsed().as_secs_f64();
+            (r, vec![summary(&a.input, &m)], "cut".to_string(), t_read, t_op)
+        }
+        _ => unreachable!(),
+    };
+    let mesh = &result.mesh;
+    let gids: Vec<u32> = (1..=mesh.positions.len() as u32).collect();
+    let surface = Surface { name: "boolean", mesh, global_node_ids: &gids, face_name: &face_name };
+    surface.validate().map_err(|e| Failure::Geometry(format!("result cannot be written: {e:?}")))?;
+    let bytes =
+        if o.binary { aneumesh_io::stl_binary(&surface) } else { aneumesh_io::stl_ascii(&surface, true).into_bytes() };
+    let t_write = t0.elapsed().as_secs_f64();
+    let (dir, name) = split(&o.out)?;
+    let mut files = OutputSet::new();
+    files.add(&name, bytes);
+    let report = json!({
+        "units": "mm",
+        "operation": op_name,
+        "inputs": inputs,
+        "output": {
+            "path": o.out.display().to_string(),
+            "triangles": mesh.triangles.len(),
+            "vertices": mesh.positions.len(),
+            "volume": mesh.signed_volume(),
+            "empty": mesh.triangles.is_empty(),
+            "triangles_from_a": result.provenance.iter().filter(|s| s.input == 0).count(),
+            "triangles_from_b": result.provenance.iter().filter(|s| s.input == 1).count(),
+        },
+        "time_s": { "read": t_read, "boolean": t_op, "total_before_write": t_write },
+    });
+    let text = serde_json::to_string_pretty(&report).expect("report serialises") + "\n";
+    // The report goes in the same commit when it shares the output's folder, so both appear
+    // together or neither does; elsewhere it is committed right after the mesh.
+    let mut later = None;
+    if let Some(r) = &o.report {
+        let (rdir, rname) = split(r)?;
+        if rdir == dir && rname != name {
+            files.add(&rname, text.into_bytes());
+        } else {
+            let mut s = OutputSet::new();
+            s.add(&rname, text.into_bytes());
+            later = Some((rdir, s));
+        }
+    }
+    files.commit(&dir).map_err(|e| Failure::Geometry(format!("writing {}: {e}", o.out.display())))?;
+    if let Some((rdir, s)) = later {
+        s.commit(&rdir).map_err(|e| Failure::Geometry(format!("writing {}: {e}", rdir.display())))?;
+    }
+    if o.verbose {
+        eprintln!(
+            "{op_name}: {} triangles, volume {:.6} mm^3, boolean {:.3} s",
+            mesh.triangles.len(),
+            mesh.signed_volume(),
+            t_op
+        );
+    }
+    Ok(())
+}
+
+fn summary(path: &Path, m: &TriMesh) -> serde_json::Value {
+    json!({ "path": path.display().to_string(), "triangles": m.triangles.len(), "volume": m.signed_volume() })
+}
+
+/// The folder and file name of an output path.
+fn split(path: &Path) -> Result<(PathBuf, String), Failure> {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .filter(|n| !n.is_empty() && *n != "." && *n != "..")
+        .ok_or_else(|| Failure::Input(format!("out = {}: give a file name", path.display())))?
+        .to_string();
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).map(Path::to_path_buf).unwrap_or_else(|| ".".into());
+    Ok((dir, name))
+}
