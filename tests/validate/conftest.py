@@ -905,3 +905,39 @@ def cell_volumes(points: np.ndarray, kind: str, conn: np.ndarray) -> np.ndarray:
                 vol += np.linalg.det(np.einsum("mia,ib->mab", p, dn)) / 6.0
         return vol
     raise AssertionError(kind)
+
+
+def assert_conforming_tet4(c: "VolumeCase") -> None:
+    """A tet4 run's mesh.vtu read by meshio: positive tets that fill each region's report
+    volume, no face in more than two tets, and the faces of one tet exactly the faces of the
+    boundary-tagged VTPs (outer wall, inlets, outlets)."""
+    vtu = c.vtu
+    assert set(vtu.cells) == {"tetra"}, set(vtu.cells)
+    tets = vtu.cells["tetra"]
+    vol = tet_volumes(vtu.points, tets.conn)
+    assert vol.min() > 0, f"{int((vol <= 0).sum())} tets of volume <= 0"
+    # Per region the tets fill the report's volume of the region (the closed surface's).
+    want = {REGION_IDS[r["name"]]: r["volume"] for r in c.report["regions"]}
+    assert sorted(np.unique(tets.region).tolist()) == sorted(want)
+    for rid, v in want.items():
+        got = float(vol[tets.region == rid].sum())
+        assert rel(got, v) < 1e-9, (rid, got, v)
+        assert rel(got, c.vregion(rid)["volume"]) < 1e-9
+    # Conformity: no face in more than two tets; faces of one tet are exactly the faces of the
+    # boundary-tagged VTPs (outer wall, inlets, outlets).
+    faces, _ = cell_faces("tetra", tets.conn)
+    keys, counts = np.unique(row_keys(face_key_rows(faces)), return_counts=True)
+    assert counts.max() <= 2, f"{int((counts > 2).sum())} faces in more than two tets"
+    boundary = []
+    for fid in c.vm["face_ids"]:
+        if fid in INTERFACE_FACE_IDS:
+            continue
+        _, polys, cd, pd = c.face_vtp(fid)
+        assert np.all(cd["ModelFaceID"] == fid)
+        gid = pd["GlobalNodeID"].astype(np.int64)
+        boundary.append(np.where(polys < 0, -1, gid[np.maximum(polys, 0)] - 1))
+    tagged = np.unique(row_keys(face_key_rows(np.vstack(boundary))))
+    once = keys[counts == 1]
+    assert len(once) == len(tagged) and np.all(np.isin(once, tagged)), \
+        f"{len(once)} faces in one tet, {len(tagged)} boundary-tagged faces"
+

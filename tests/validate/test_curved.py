@@ -20,9 +20,9 @@ import manifold3d
 import numpy as np
 import pytest
 
-from conftest import (DATA, INTERFACE_FACE_IDS, REGION_IDS, VolumeCase, cell_faces, edge_defects,
-                      face_key_rows, merge_by_position, read_stl, rel, row_keys, run, run_ok,
-                      signed_volume, tet_volumes, tetgen_self_intersections)
+from conftest import (DATA, VolumeCase, assert_conforming_tet4, edge_defects,
+                      merge_by_position, read_stl, rel, run, run_ok, signed_volume,
+                      tetgen_self_intersections)
 
 SAMPLES = {
     "arch": DATA / "sections" / "arch.json",
@@ -209,33 +209,4 @@ def test_fold_check_fires_at_the_radius_of_curvature(tmp_path):
 
 @pytest.mark.parametrize("case", list(REGIONS))
 def test_tet4_mesh_reads_with_positive_conforming_tets(curved_volume, case):
-    c = curved_volume[case]
-    vtu = c.vtu
-    assert set(vtu.cells) == {"tetra"}, set(vtu.cells)
-    tets = vtu.cells["tetra"]
-    vol = tet_volumes(vtu.points, tets.conn)
-    assert vol.min() > 0, f"{int((vol <= 0).sum())} tets of volume <= 0"
-    # Per region the tets fill the report's volume of the region (the closed surface's).
-    want = {REGION_IDS[r["name"]]: r["volume"] for r in c.report["regions"]}
-    assert sorted(np.unique(tets.region).tolist()) == sorted(want)
-    for rid, v in want.items():
-        got = float(vol[tets.region == rid].sum())
-        assert rel(got, v) < 1e-9, (rid, got, v)
-        assert rel(got, c.vregion(rid)["volume"]) < 1e-9
-    # Conformity: no face in more than two tets; faces of one tet are exactly the faces of the
-    # boundary-tagged VTPs (outer wall, inlets, outlets).
-    faces, _ = cell_faces("tetra", tets.conn)
-    keys, counts = np.unique(row_keys(face_key_rows(faces)), return_counts=True)
-    assert counts.max() <= 2, f"{int((counts > 2).sum())} faces in more than two tets"
-    boundary = []
-    for fid in c.vm["face_ids"]:
-        if fid in INTERFACE_FACE_IDS:
-            continue
-        _, polys, cd, pd = c.face_vtp(fid)
-        assert np.all(cd["ModelFaceID"] == fid)
-        gid = pd["GlobalNodeID"].astype(np.int64)
-        boundary.append(np.where(polys < 0, -1, gid[np.maximum(polys, 0)] - 1))
-    tagged = np.unique(row_keys(face_key_rows(np.vstack(boundary))))
-    once = keys[counts == 1]
-    assert len(once) == len(tagged) and np.all(np.isin(once, tagged)), \
-        f"{len(once)} faces in one tet, {len(tagged)} boundary-tagged faces"
+    assert_conforming_tet4(curved_volume[case])
