@@ -3,7 +3,8 @@
 //! # The algorithm
 //!
 //! 1. **Validate** both inputs: finite coordinates, closed, edge- and vertex-manifold, outward
-//!    oriented, no zero-area triangles (`aneumesh_core::check_closed_oriented` and an exact
+//!    oriented, no zero-area triangles (the checks of `aneumesh_core::check_closed_oriented`,
+//!    done on a counting-sorted edge list that also gives the topology, with an exact
 //!    collinearity test), and build each one's edge topology ([`prepare`]).
 //! 2. **Broad phase**: a bounding-volume hierarchy over B's triangles, queried in parallel by
 //!    each triangle of A; candidates are sorted so nothing downstream depends on threads.

@@ -121,7 +121,7 @@ fn locate_2d(x: glam::DVec3, t: &TriGeom, ti: u32, axis: usize) -> Option<Simp> 
 }
 
 fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32) -> Option<PairOut> {
-    let sb = b.p.map(|q| orient3(a.p[0], a.p[1], a.p[2], q));
+    let sb = b.p.map(|q| a.side(q));
     if one_side(sb) {
         return None;
     }
@@ -130,7 +130,7 @@ fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32) -> Option<PairOut> {
         coplanar(a, ta, b, tb, &mut out);
         return (!out.points.is_empty()).then_some(out);
     }
-    let sa = a.p.map(|q| orient3(b.p[0], b.p[1], b.p[2], q));
+    let sa = a.p.map(|q| b.side(q));
     if one_side(sa) {
         return None;
     }

@@ -1,10 +1,11 @@
-//! Step 1: validation of an input and the topology every later step uses (edge ids, the two
+//! Step 1: validation of an input (the checks of `aneumesh_core::check_closed_oriented`, done on
+//! the sorted edge list the topology needs anyway) and the topology every later step uses (edge ids, the two
 //! triangles of each edge, each triangle's edges, projection axes and boxes).
 
 use crate::bvh::Aabb;
 use crate::predicates::projection_axis;
 use crate::CsgError;
-use aneumesh_core::{check_closed_oriented, TriMesh};
+use aneumesh_core::TriMesh;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -16,6 +17,23 @@ pub struct TriGeom {
     pub e: [u32; 3],
     pub p: [DVec3; 3],
     pub axis: usize,
+    /// When all three corners share coordinate k (the triangle lies in the plane x_k = c, as
+    /// the caps and boxes of a model usually do): (k, sign of the normal's k component). Then
+    /// the side of a point is a comparison of its k coordinate with c, not an orientation,
+    /// which matters because an exactly coplanar orientation is the slowest case of the
+    /// adaptive predicate.
+    pub flat: Option<(usize, i8)>,
+}
+
+impl TriGeom {
+    /// The sign of `predicates::orient3(p[0], p[1], p[2], q)`, by a comparison when the
+    /// triangle lies in an axis plane: orient3 is -n.(q - p[0]), and n = n_k e_k there.
+    pub fn side(&self, q: DVec3) -> i8 {
+        match self.flat {
+            Some((k, s)) => -s * crate::predicates::sign(q[k] - self.p[0][k]),
+            None => crate::predicates::orient3(self.p[0], self.p[1], self.p[2], q),
+        }
+    }
 }
 
 pub struct Prepared<'a> {
@@ -55,15 +73,23 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
         // boolean, for instance).
         return Ok(Prepared { mesh, tris: vec![], edges: vec![], edge_uses: vec![], boxes: vec![] });
     }
-    check_closed_oriented(mesh).map_err(|e| CsgError::Invalid {
+    let invalid = |problem: String| {
+        CsgError::Invalid {
         input: which,
         problem: format!(
-            "{e}; a boolean needs a closed, edge- and vertex-manifold, outward-oriented surface with no zero-area triangles"
+            "{problem}; a boolean needs a closed, edge- and vertex-manifold, outward-oriented surface with no zero-area triangles"
         ),
-    })?;
-
-    // Edges by sorting the undirected edge keys of all triangle sides: deterministic ids, and the
-    // closedness check above guarantees each key occurs exactly twice.
+    }
+    };
+    let nv = mesh.positions.len() as u32;
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        if t.iter().any(|&v| v >= nv) {
+            return Err(invalid(format!("triangle {i} refers to a vertex that does not exist")));
+        }
+        if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
+            return Err(invalid(format!("triangle {i} repeats a vertex")));
+        }
+    }
     let mut sides: Vec<(u64, u32)> = mesh
         .triangles
         .par_iter()
@@ -75,8 +101,33 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
             })
         })
         .collect();
-    sides.par_sort_unstable();
+    sort_sides(&mut sides, mesh.positions.len());
+    // The same checks as `aneumesh_core::check_closed_oriented`, on the sorted sides (which the
+    // topology needs anyway) rather than a hash map: every undirected edge used exactly twice,
+    // in opposite directions.
     let n_edges = sides.len() / 2;
+    let direction = |s: u32| {
+        let t = &mesh.triangles[(s / 3) as usize];
+        t[(s % 3) as usize] < t[((s % 3 + 1) % 3) as usize]
+    };
+    let mut i = 0;
+    while i < sides.len() {
+        let mut j = i + 1;
+        while j < sides.len() && sides[j].0 == sides[i].0 {
+            j += 1;
+        }
+        let (a, b) = ((sides[i].0 >> 32) as u32, sides[i].0 as u32);
+        if j - i != 2 {
+            return Err(invalid(format!(
+                "edge {a}-{b} is used by {} triangles (a closed 2-manifold needs exactly 2)",
+                j - i
+            )));
+        }
+        if direction(sides[i].1) == direction(sides[i + 1].1) {
+            return Err(invalid(format!("triangles on edge {a}-{b} are inconsistently oriented")));
+        }
+        i = j;
+    }
     let mut edges = Vec::with_capacity(n_edges);
     let mut edge_uses = Vec::with_capacity(n_edges);
     let mut tri_edges = vec![[0u32; 3]; mesh.triangles.len()];
@@ -90,13 +141,50 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
             tri_edges[(s / 3) as usize][(s % 3) as usize] = e as u32;
         }
     }
+    // Vertex-manifold: the triangles around each vertex form one fan. Corners (triangle, k) of
+    // the same vertex are joined across each edge; a vertex whose corners end in two sets is a
+    // pinch point.
+    let mut dsu: Vec<u32> = (0..(mesh.triangles.len() * 3) as u32).collect();
+    fn find(d: &mut [u32], mut x: u32) -> u32 {
+        while d[x as usize] != x {
+            let p = d[d[x as usize] as usize];
+            d[x as usize] = p;
+            x = p;
+        }
+        x
+    }
+    for pair in sides.chunks_exact(2) {
+        let (s1, s2) = (pair[0].1, pair[1].1);
+        let next = |s: u32| s / 3 * 3 + (s % 3 + 1) % 3;
+        // s1 runs u -> v from corner s1 to next(s1); s2 runs v -> u.
+        for (x, y) in [(s1, next(s2)), (next(s1), s2)] {
+            let (rx, ry) = (find(&mut dsu, x), find(&mut dsu, y));
+            dsu[rx.max(ry) as usize] = rx.min(ry);
+        }
+    }
+    let mut fan_of = vec![u32::MAX; mesh.positions.len()];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for (k, &v) in tri.iter().enumerate() {
+            let r = find(&mut dsu, (t * 3 + k) as u32);
+            if fan_of[v as usize] == u32::MAX {
+                fan_of[v as usize] = r;
+            } else if fan_of[v as usize] != r {
+                return Err(invalid(format!("vertex {v} joins separate fans of triangles (pinch point)")));
+            }
+        }
+    }
     let tris: Vec<Option<TriGeom>> = mesh
         .triangles
         .par_iter()
         .zip(tri_edges.par_iter())
         .map(|(t, e)| {
             let p = t.map(|v| mesh.positions[v as usize]);
-            projection_axis(p[0], p[1], p[2]).map(|axis| TriGeom { v: *t, e: *e, p, axis })
+            projection_axis(p[0], p[1], p[2]).map(|axis| {
+                let flat = (0..3)
+                    .find(|&k| p[0][k] == p[1][k] && p[1][k] == p[2][k])
+                    .map(|k| (k, crate::predicates::orient2(p[0], p[1], p[2], k)));
+                TriGeom { v: *t, e: *e, p, axis, flat }
+            })
         })
         .collect();
     // The closedness check compares a floating-point area with zero; exactly collinear corners
@@ -110,6 +198,40 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
         });
     }
     let tris: Vec<TriGeom> = tris.into_iter().map(Option::unwrap).collect();
+    // Outward: positive enclosed volume (summed about the first vertex; only the sign matters,
+    // and a closed surface's volume does not depend on the reference point).
+    let o = mesh.positions[mesh.triangles[0][0] as usize];
+    let volume: f64 = tris.par_iter().map(|t| (t.p[0] - o).dot((t.p[1] - o).cross(t.p[2] - o))).sum::<f64>() / 6.0;
+    if !(volume > 0.0) {
+        return Err(invalid(format!("enclosed volume {volume} is not positive: normals point inwards")));
+    }
     let boxes = tris.iter().map(|t| Aabb::of(&t.p)).collect();
     Ok(Prepared { mesh, tris, edges, edge_uses, boxes })
+}
+
+/// Sorts (edge key, side) pairs by key, then side: a counting sort on the lower vertex id (the
+/// key's high half) followed by sorting each vertex's handful of entries, several times faster
+/// than a comparison sort of the whole list and with the same result.
+fn sort_sides(sides: &mut Vec<(u64, u32)>, n_vertices: usize) {
+    let mut start = vec![0u32; n_vertices + 1];
+    for &(k, _) in sides.iter() {
+        start[(k >> 32) as usize + 1] += 1;
+    }
+    for v in 0..n_vertices {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut out = vec![(0u64, 0u32); sides.len()];
+    for &(k, s) in sides.iter() {
+        let slot = &mut fill[(k >> 32) as usize];
+        out[*slot as usize] = (k, s);
+        *slot += 1;
+    }
+    for v in 0..n_vertices {
+        let bucket = &mut out[start[v] as usize..start[v + 1] as usize];
+        if bucket.len() > 1 {
+            bucket.sort_unstable();
+        }
+    }
+    *sides = out;
 }
