@@ -32,10 +32,13 @@
 //!    are opposite. Points where the inputs merely touch are split into one copy per fan of
 //!    triangles (see [`Boolean`]).
 //!
-//! There is no tolerance anywhere: every decision is an exact sign or a comparison of names.
-//! The one inexact step is rounding constructed points to f64 (about 1e-16 relative); if two
-//! such points round so that the 2D retriangulation cannot honour them, the boolean reports
-//! [`CsgError::Robustness`] rather than returning a broken mesh.
+//! Every decision is an exact sign or a comparison of names. The one inexact step is rounding
+//! constructed points to f64 (a few ulps); the crate's one tolerance, [`MERGE_DISTANCE`], merges
+//! a constructed point that rounds that close to another point of the same triangle (exactly
+//! coincident ones are merged too), so the 2D retriangulation never sees two points in the
+//! wrong order. If rounding still defeats the retriangulation, or the final check of the
+//! triangles near the intersection curves fails, the boolean reports [`CsgError::Robustness`]
+//! rather than returning a broken mesh.
 //!
 //! **Architecture invariant:** depends on `aneumesh-core` only; never reads files.
 
@@ -46,6 +49,8 @@ pub mod predicates;
 pub mod prepare;
 pub mod retri;
 pub mod shapes;
+
+pub use engine::MERGE_DISTANCE;
 
 use aneumesh_core::TriMesh;
 use glam::DVec3;
