@@ -275,10 +275,12 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         let mut prev_radius = vec![f64::NAN; n];
         // Row 0's radius on each ray, for the core's interior points.
         let mut core_radius = vec![0.0; n];
+        let ring: Vec<f64> =
+            (0..n).flat_map(|j| (0..nb).map(move |b| (j, b))).map(|(j, b)| model.radius(k, b, j)).collect();
         for (r, row) in rows.iter().enumerate() {
             let bit = if let Row::Boundary(b) = *row { 1u32 << b } else { 0 };
             for j in 0..n {
-                let radii: Vec<f64> = (0..nb).map(|b| model.radius(k, b, j)).collect();
+                let radii = &ring[j * nb..(j + 1) * nb];
                 // Where the surface model merged a layer's two boundaries (zero thickness, or a
                 // thrombus under the cut-off) every row of the layer merges into the row inside,
                 // so the volume mesh has exactly the surface model's vertices. Merging is per
@@ -295,7 +297,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
                     }
                     other => other,
                 };
-                let rad = row_radius(row, &radii);
+                let rad = row_radius(row, radii);
                 if r == 0 {
                     core_radius[j] = rad;
                 }
