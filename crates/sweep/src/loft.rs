@@ -253,6 +253,11 @@ impl Loft {
     /// length found, on `samples` steps along and (for a non-round loft) 32 angles around.
     pub fn clamped_thickness(&self, samples: usize) -> Vec<(usize, f64)> {
         let mut out = Vec::new();
+        // PCHIP keeps every interval within its end values, so a thickness that is not negative
+        // at the stations never is between them: nothing to look for.
+        if self.interp == Interp::Pchip {
+            return out;
+        }
         let l = self.length();
         let table = self.table(if self.round { 1 } else { 32 });
         for j in 0..self.thickness.len() {

@@ -265,6 +265,18 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         })
         .collect();
 
+    // Each core point's place between the rays (the ray before it and the fraction of the way
+    // to the next), the same on every ring.
+    let core_rays: Vec<(usize, f64)> = core
+        .new_points
+        .iter()
+        .map(|p| {
+            let x = p.y.atan2(p.x).rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * n as f64;
+            let j = (x.floor() as usize).min(n - 1);
+            (j, x - j as f64)
+        })
+        .collect();
+
     // 2. Nodes, with rows that coincide at a ring merged into the row inside them.
     let mut ids = vec![0u32; nr * ntemplate];
     let mut nodes: Vec<DVec3> = Vec::new();
@@ -319,10 +331,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         // The core's template is the unit disk; each ring maps it onto row 0's polygon along
         // the rays (radius linear in angle between the polygon's points), which is the identity
         // scaling for a circle and keeps every triangle positive for a star-shaped section.
-        for (i, p) in core.new_points.iter().enumerate() {
-            let x = p.y.atan2(p.x).rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * n as f64;
-            let j = (x.floor() as usize).min(n - 1);
-            let f = x - j as f64;
+        for (i, (p, &(j, f))) in core.new_points.iter().zip(&core_rays).enumerate() {
             let r_core = (1.0 - f) * core_radius[j] + f * core_radius[(j + 1) % n];
             ids[base + nrow * n + i] = nodes.len() as u32;
             nodes.push(Loft::to_space(&model.frames[k], model.ring_centers[k] + r_core * *p));
