@@ -257,3 +257,50 @@ fn bad_cohort_specs_are_rejected_before_anything_is_written() {
     ]);
     assert_eq!(r.status.code(), Some(2));
 }
+
+#[test]
+fn cohorts_vary_the_sac_ellipticity_and_the_thrombus_direction() {
+    let d = tmp("shapes");
+    let spec = write_spec(
+        &d,
+        r#"{
+  "mode": "idealized",
+  "count": 6,
+  "design": "sobol",
+  "seed": 3,
+  "parameters": {
+    "sac_ellipticity": {"uniform": [0.6, 1]},
+    "sac_ellipse_angle": {"uniform": [0, 180]},
+    "wall_thickness_ILT": 3,
+    "ilt_angle": {"uniform": [0, 360]},
+    "ilt_width": {"uniform": [150, 270]}
+  },
+  "outputs": {"formats": ["stl"], "edge_length": 3, "segments": 32, "regions": "wall"}
+}"#,
+    );
+    let out = d.join("out");
+    let r = run(&["cohort", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    for c in manifest["cases"].as_array().unwrap() {
+        assert_eq!(c["status"], "ok", "{c}");
+        let dir = out.join(c["path"].as_str().unwrap());
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+        for key in ["sac_ellipticity", "sac_ellipse_angle", "ilt_angle", "ilt_width"] {
+            let want = c[key].as_f64().unwrap();
+            let got = report["inputs"][key].as_f64().unwrap();
+            assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "{key}: {got} vs {want}");
+        }
+        for reg in report["regions"].as_array().unwrap() {
+            let stl = std::fs::read(dir.join(format!("{}.stl", reg["name"].as_str().unwrap()))).unwrap();
+            let mesh = aneumesh_io::read::read_stl(&stl).unwrap();
+            aneumesh_core::check_closed_oriented(&mesh).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        }
+        // The thrombus is a crescent: it has only the lumen wall and its outer wall.
+        let ilt = report["regions"].as_array().unwrap().iter().find(|r| r["region"] == "ilt").unwrap();
+        let ids: Vec<u64> = ilt["faces"].as_array().unwrap().iter().map(|f| f["id"].as_u64().unwrap()).collect();
+        assert_eq!(ids, vec![1, 6]);
+    }
+}

@@ -15,8 +15,9 @@ use crate::SpecError;
 /// three) from exhausting memory before the first case runs.
 pub const MAX_COUNT: usize = 1_000_000;
 
-/// Idealized mode: AneuPy's nine parameters, spelled as AneuPy's JSON spells them.
-pub const IDEALIZED_PARAMETERS: [&str; 9] = [
+/// Idealized mode: AneuPy's nine parameters, spelled as AneuPy's JSON spells them, then the
+/// non-circular shape's (an elliptic sac, an eccentric thrombus).
+pub const IDEALIZED_PARAMETERS: [&str; 13] = [
     "length",
     "radius_nondilated",
     "radius_dilated",
@@ -26,10 +27,15 @@ pub const IDEALIZED_PARAMETERS: [&str; 9] = [
     "wall_thickness_ILT",
     "x_shift",
     "y_shift",
+    "sac_ellipticity",
+    "sac_ellipse_angle",
+    "ilt_angle",
+    "ilt_width",
 ];
 
 /// Patient mode: variations of one patient's geometry.
-pub const PATIENT_PARAMETERS: [&str; 4] = ["wall_thickness", "wall_area_scale", "lumen_area_scale", "smooth"];
+pub const PATIENT_PARAMETERS: [&str; 6] =
+    ["wall_thickness", "wall_area_scale", "lumen_area_scale", "smooth", "ilt_angle", "ilt_width"];
 
 /// Output formats the per-case run accepts (the CLI's `--formats`).
 pub const FORMATS: [&str; 8] = ["stl", "obj", "vtk", "vtp", "msh", "msh22", "vtu", "inp"];
@@ -604,7 +610,7 @@ enum Domain {
 fn domain(name: &str) -> Domain {
     match name {
         "length" | "radius_nondilated" | "radius_dilated" | "wall_thickness" | "wall_area_scale"
-        | "lumen_area_scale" => Domain::Positive,
+        | "lumen_area_scale" | "sac_ellipticity" | "ilt_width" => Domain::Positive,
         "wall_thickness_intima" | "wall_thickness_media" | "wall_thickness_adventitia" | "wall_thickness_ILT" => {
             Domain::NonNegative
         }
