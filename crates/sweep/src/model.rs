@@ -459,7 +459,15 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     let mut regions: Vec<RegionSurface> = Vec::new();
     let last = nr - 1;
     let mut new_points: Vec<DVec3> = Vec::new();
-    let volumes = loft_region_volumes(loft, stack, &table, &rings)?;
+    // On a straight centerline the integrand is a polynomial of degree at most 9 between
+    // stations (squares and cubes of cubic interpolants), which five-point Gauss-Legendre
+    // integrates exactly per station interval; a bend's sweep rate is not polynomial, so there
+    // the quadrature follows the rings, as it does where the C2 option clamps a thickness.
+    let volumes = if loft.centerline.is_straight() && loft.interp == crate::interp::Interp::Pchip {
+        loft_region_volumes(loft, stack, &table, &station_s)?
+    } else {
+        loft_region_volumes(loft, stack, &table, &rings)?
+    };
     // Regions whose layer is absent on some rays of a ring but not all (checked below).
     let mut partial = vec![false; nb];
     for (ri, &region) in stack.regions.iter().enumerate() {
@@ -537,20 +545,102 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     };
     // A layer that ends part of the way round (an eccentric thrombus) has a boundary that the
     // grid draws vertex by vertex; the local checks above keep it manifold for the patterns a
-    // smooth thickness makes, and this check proves it for the one at hand (always run, as it
-    // is cheap next to the sampling; every model in debug builds).
+    // smooth thickness makes, and this check proves it for the one at hand. Away from merged
+    // vertices a region's surface is two parallel grids joined by caps, closed by construction,
+    // so only the triangles at merged vertices need checking (all of every region's in debug
+    // builds, as a test of that claim).
+    let n_pool = model.positions.len();
     for i in 0..model.regions.len() {
-        if partial.contains(&model.regions[i].region) || cfg!(debug_assertions) {
+        let region = model.regions[i].region;
+        let fail = |e: String| {
+            SweepError::Geometry(format!(
+                "region {} is not a closed oriented surface where its layer thins out ({e}); its zero-thickness pattern is too ragged for the grid. Use a wider thrombus, a finer --segments, or --ilt-cutoff",
+                region.name()
+            ))
+        };
+        if cfg!(debug_assertions) {
             let (mesh, _) = model.region_mesh(i);
-            if let Err(e) = aneumesh_core::check_closed_oriented(&mesh) {
-                return Err(SweepError::Geometry(format!(
-                    "region {} is not a closed oriented surface where its layer thins out ({e}); its zero-thickness pattern is too ragged for the grid. Use a wider thrombus, a finer --segments, or --ilt-cutoff",
-                    model.regions[i].region.name()
-                )));
+            aneumesh_core::check_closed_oriented(&mesh).map_err(|e| fail(e.to_string()))?;
+        }
+        if let Some(ri) = stack.regions.iter().position(|r| *r == region).filter(|_| partial.contains(&region)) {
+            let mut merged = vec![false; n_pool];
+            for k in 0..nr {
+                for j in 0..n {
+                    if model.merged(k, ri, j) {
+                        merged[model.vid(k, ri, j) as usize] = true;
+                    }
+                }
             }
+            check_around(&model.regions[i].triangles, &merged).map_err(fail)?;
         }
     }
     Ok(model)
+}
+
+/// Closed, consistently oriented and vertex-manifold at the flagged vertices: every edge with a
+/// flagged end is used exactly twice, in opposite directions, and the triangles around each
+/// flagged vertex form a single fan (their far edges one cycle).
+fn check_around(triangles: &[[u32; 3]], flagged: &[bool]) -> Result<(), String> {
+    let mut edges: Vec<(u32, u32, bool)> = Vec::new();
+    let mut links: Vec<(u32, u32, u32)> = Vec::new();
+    for t in triangles {
+        if !t.iter().any(|&v| flagged[v as usize]) {
+            continue;
+        }
+        for c in 0..3 {
+            let (a, b) = (t[c], t[(c + 1) % 3]);
+            if flagged[a as usize] || flagged[b as usize] {
+                edges.push((a.min(b), a.max(b), a < b));
+            }
+            if flagged[a as usize] {
+                // Seen from a, the triangle's far edge runs b -> the third corner.
+                links.push((a, b, t[(c + 2) % 3]));
+            }
+        }
+    }
+    edges.sort_unstable();
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i;
+        while j < edges.len() && (edges[j].0, edges[j].1) == (edges[i].0, edges[i].1) {
+            j += 1;
+        }
+        if j - i != 2 || edges[i].2 == edges[i + 1].2 {
+            return Err(format!(
+                "edge {}-{} is used {} times, or twice in one direction",
+                edges[i].0,
+                edges[i].1,
+                j - i
+            ));
+        }
+        i = j;
+    }
+    links.sort_unstable();
+    let mut i = 0;
+    while i < links.len() {
+        let mut j = i;
+        while j < links.len() && links[j].0 == links[i].0 {
+            j += 1;
+        }
+        // The far edges around one vertex: with every edge used twice each start is unique,
+        // so following them from the first must come back after all of them.
+        let fan = &links[i..j];
+        let next = |v: u32| fan.binary_search_by(|l| l.1.cmp(&v)).ok().map(|p| fan[p].2);
+        let mut v = fan[0].2;
+        let mut steps = 1;
+        while v != fan[0].1 {
+            v = next(v).ok_or_else(|| format!("the triangles around vertex {} do not close", fan[0].0))?;
+            steps += 1;
+            if steps > fan.len() {
+                break;
+            }
+        }
+        if steps != fan.len() {
+            return Err(format!("the triangles around vertex {} form more than one fan", fan[0].0));
+        }
+        i = j;
+    }
+    Ok(())
 }
 
 fn angle_deg(j: usize, n: usize) -> f64 {
@@ -585,6 +675,12 @@ fn check_fold(
     // The grid's own rays (the table's even angles).
     let m = table.angles() / 2;
     let mut ring = Vec::new();
+    let rays: Vec<DVec2> = (0..m)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / m as f64;
+            DVec2::new(a.cos(), a.sin())
+        })
+        .collect();
     for (k, f) in frames.iter().enumerate() {
         match loft.frame_mode {
             FrameMode::FixedZ => {
@@ -620,9 +716,8 @@ fn check_fold(
                     };
                     (0..m)
                         .map(|j| {
-                            let a = std::f64::consts::TAU * j as f64 / m as f64;
                             let r = pick(&ring, j, lb, outer);
-                            (c.x * nu + c.y * nv + r * (a.cos() * nu + a.sin() * nv), r)
+                            (c.x * nu + c.y * nv + r * (rays[j].x * nu + rays[j].y * nv), r)
                         })
                         .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a })
                 };
@@ -752,4 +847,29 @@ fn loft_region_volumes(
         }
     }
     Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_around;
+
+    const TET: [[u32; 3]; 4] = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
+
+    #[test]
+    fn check_around_accepts_a_closed_solid_and_finds_defects() {
+        let all = vec![true; 7];
+        assert!(check_around(&TET, &all).is_ok());
+        // A hole: one triangle missing.
+        assert!(check_around(&TET[..3], &all).unwrap_err().contains("used 1 times"));
+        // Two tetrahedra sharing only vertex 0: closed edges, but two fans at 0.
+        let mut bowtie: Vec<[u32; 3]> = TET.to_vec();
+        bowtie.extend(TET.iter().map(|t| t.map(|v| if v == 0 { 0 } else { v + 3 })));
+        let e = check_around(&bowtie, &all).unwrap_err();
+        assert!(e.contains("more than one fan"), "{e}");
+        // Only flagged vertices are looked at: unflagged, the hole is not seen.
+        let mut none = vec![false; 7];
+        assert!(check_around(&TET[..3], &none).is_ok());
+        none[0] = true;
+        assert!(check_around(&bowtie, &none).is_err());
+    }
 }
