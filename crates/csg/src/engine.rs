@@ -343,10 +343,13 @@ fn merge_close_points(pool: &mut Pool, works: &[&(u32, Work)], scale: f64) -> bo
     true
 }
 
-/// Rounded constructed points closer than this times the inputs' size (the largest absolute
-/// coordinate) are merged (see `merge_close_points`): the crate's one tolerance. 1e-12 is about
-/// 4500 ulps of a coordinate, far above the few ulps a construction is off by, and for models in
-/// millimetres of order 100 mm it is 1e-10 mm, far below any feature worth keeping.
+/// The crate's one tolerance, relative to the inputs' size (the largest absolute coordinate).
+/// It is the snap distance of the narrow phase (a vertex this close to a plane, an edge line or
+/// a vertex of the other input lies on it; see `narrow::pair`), and rounded constructed points
+/// closer than this are merged (see `merge_close_points`). 1e-12 is about 4500 ulps of a
+/// coordinate, far above the few ulps by which a rigid motion or a construction moves a point,
+/// and for models in millimetres of order 100 mm it is 1e-10 mm, far below any feature worth
+/// keeping.
 pub const MERGE_DISTANCE: f64 = 1e-12;
 
 /// Step 4c: retriangulates every triangle that has points on it, in parallel, with results in
@@ -615,15 +618,15 @@ fn winding(q: DVec3, o: &Prepared) -> Option<i32> {
 /// Steps 2 to 6 on validated inputs.
 pub fn run(a: &Prepared, b: &Prepared, op: Op) -> Result<Boolean, CsgError> {
     // Steps 2 and 3: pairs and their symbolic points.
-    let pairs = all_pairs(a, b);
-    let pool = build_pool(a, b, &pairs);
-    // Step 4.
-    let mut pool = pool;
     let scale = [a, b]
         .iter()
         .filter_map(|p| p.mesh.bounds())
         .map(|(lo, hi)| lo.abs().max(hi.abs()).max_element())
         .fold(f64::MIN_POSITIVE, f64::max);
+    let pairs = all_pairs(a, b, MERGE_DISTANCE * scale);
+    let pool = build_pool(a, b, &pairs);
+    // Step 4.
+    let mut pool = pool;
     let (mut wa, mut wb) = rayon::join(|| make_works(a, &pool, &pairs, true), || make_works(b, &pool, &pairs, false));
     let all: Vec<&(u32, Work)> = wa.0.iter().chain(&wb.0).collect();
     if merge_close_points(&mut pool, &all, scale) {

@@ -8,8 +8,13 @@
 //!    collinearity test), and build each one's edge topology ([`prepare`]).
 //! 2. **Broad phase**: a bounding-volume hierarchy over B's triangles, queried in parallel by
 //!    each triangle of A; candidates are sorted so nothing downstream depends on threads.
-//! 3. **Narrow phase** ([`narrow`]): each candidate pair is decided with exact orientation
-//!    predicates (the `robust` crate, [`predicates`]). Every intersection point is *named* by the
+//! 3. **Narrow phase** ([`narrow`]): each candidate pair is decided with orientation predicates
+//!    that are exact (the `robust` crate, [`predicates`]) except within the snap distance
+//!    ([`MERGE_DISTANCE`] times the inputs' size), where they are zero: a vertex within it of a
+//!    plane, an edge line or a vertex of the other input lies on it, and two triangles whose
+//!    corners all lie on each other's planes are coplanar. Faces that coincide only up to
+//!    rounding (copies rotated or translated together) thus coincide for every decision, as
+//!    exactly coincident ones do. Every intersection point is *named* by the
 //!    simplices of A and of B whose relative interiors contain it (an edge of A crossing a
 //!    triangle of B, two crossing edges, or an existing vertex lying on the other surface), so
 //!    adjacent triangles share the very same point; its coordinates are computed once from the
@@ -32,11 +37,11 @@
 //!    are opposite. Points where the inputs merely touch are split into one copy per fan of
 //!    triangles (see [`Boolean`]).
 //!
-//! Every decision is an exact sign or a comparison of names. The one inexact step is rounding
-//! constructed points to f64 (a few ulps); the crate's one tolerance, [`MERGE_DISTANCE`], merges
-//! a constructed point that rounds that close to another point of the same triangle (exactly
-//! coincident ones are merged too), so the 2D retriangulation never sees two points in the
-//! wrong order. If rounding still defeats the retriangulation, or the final check of the
+//! Every decision is an exact sign (snapped to zero within the snap distance) or a comparison of
+//! names. The one inexact step is rounding constructed points to f64 (a few ulps); the crate's
+//! one tolerance, [`MERGE_DISTANCE`], is the snap distance above and also merges a constructed
+//! point that rounds that close to another point of the same triangle (exactly coincident ones
+//! are merged too), so the 2D retriangulation never sees two points in the wrong order. If rounding still defeats the retriangulation, or the final check of the
 //! triangles near the intersection curves fails, the boolean reports [`CsgError::Robustness`]
 //! rather than returning a broken mesh.
 //!

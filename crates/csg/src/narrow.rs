@@ -12,9 +12,10 @@
 //! Every decision uses the exact predicates; which simplex contains a point is read off the
 //! signs (zero means on an edge line or at a vertex), so touching configurations get exact names.
 
-use crate::bvh::Bvh;
-use crate::predicates::{orient2, orient3};
+use crate::bvh::{Aabb, Bvh};
+use crate::predicates::{line_side, orient3_value, snapped_sign};
 use crate::prepare::{Prepared, TriGeom};
+use glam::DVec3;
 use rayon::prelude::*;
 
 /// A simplex of one input, packed: kind in the top two bits, index below.
@@ -60,22 +61,26 @@ pub struct PairOut {
 }
 
 /// All pairs (ta, tb) of intersecting or touching triangles, with what each contributes, in
-/// ascending (ta, tb) order whatever the number of threads.
-pub fn all_pairs(a: &Prepared, b: &Prepared) -> Vec<PairOut> {
+/// ascending (ta, tb) order whatever the number of threads. `tol` is the snap distance (see
+/// [`pair`]); boxes are widened by it so that pairs which touch only after snapping are found.
+pub fn all_pairs(a: &Prepared, b: &Prepared, tol: f64) -> Vec<PairOut> {
     if a.tris.is_empty() || b.tris.is_empty() {
         return Vec::new();
     }
     let bvh = Bvh::build(&b.boxes);
     let total = bvh.bounds().unwrap();
+    let grow = DVec3::splat(tol);
     (0..a.tris.len() as u32)
         .into_par_iter()
         .flat_map_iter(|ta| {
             let mut cands = Vec::new();
-            if a.boxes[ta as usize].overlaps(&total) {
-                bvh.query(&b.boxes, &a.boxes[ta as usize], |tb| cands.push(tb));
+            let bx = a.boxes[ta as usize];
+            let q = Aabb { lo: bx.lo - grow, hi: bx.hi + grow };
+            if q.overlaps(&total) {
+                bvh.query(&b.boxes, &q, |tb| cands.push(tb));
             }
             cands.sort_unstable();
-            cands.into_iter().filter_map(move |tb| pair(&a.tris[ta as usize], ta, &b.tris[tb as usize], tb))
+            cands.into_iter().filter_map(move |tb| pair(&a.tris[ta as usize], ta, &b.tris[tb as usize], tb, tol))
         })
         .collect()
 }
@@ -100,40 +105,83 @@ fn locate_from_signs(s: [i8; 3], t: &TriGeom, ti: u32) -> Option<Simp> {
         (true, true, false) => Some(sv(t.v[1])),
         (false, true, true) => Some(sv(t.v[2])),
         (true, false, true) => Some(sv(t.v[0])),
-        // All three zero only for a zero-area triangle, which validation rejects.
+        // All three zero only for a triangle narrower than the snap distance everywhere, which
+        // has no interior to speak of; the point is left to the neighbouring triangles.
         (true, true, true) => None,
     }
 }
 
-/// Where the segment `p q`, which crosses the plane of `t` at one interior point, meets `t`:
-/// the signs of the line's Plücker products with the three edges (zero exactly when the
-/// crossing lies on that edge's line).
-fn crossing(p: glam::DVec3, q: glam::DVec3, t: &TriGeom, ti: u32) -> Option<Simp> {
-    let s = [orient3(p, q, t.p[0], t.p[1]), orient3(p, q, t.p[1], t.p[2]), orient3(p, q, t.p[2], t.p[0])];
+/// Where the segment `p q`, which crosses the plane of `t` at one interior point (its ends lie
+/// beyond the snap distance on either side), meets `t`: the signs of the line's Plücker products
+/// with the three edges, each snapped to zero when the crossing point lies within `tol` of that
+/// edge's line. The product is `orient3(p, q, tk, tm)`, which equals
+/// `((tk - x) x (tm - x)) . (q - p)` for the crossing point x, that is |tm - tk| times the
+/// distance of x from the edge line times the component of `q - p` along the unit normal; the
+/// threshold is that with the distance replaced by `tol`. The ends are put in a canonical order
+/// first, so both triangles of an edge of the other input decide alike.
+fn crossing(p: DVec3, q: DVec3, t: &TriGeom, ti: u32, tol: f64) -> Option<Simp> {
+    let (p, q) = if (p.x, p.y, p.z) <= (q.x, q.y, q.z) { (p, q) } else { (q, p) };
+    let d = q - p;
+    let along = (d.dot(t.n) / t.n_len).abs();
+    let s = [0, 1, 2].map(|k| {
+        let (tk, tm) = (t.p[k], t.p[(k + 1) % 3]);
+        let (u, w) = (tk - p, tm - p);
+        let fast = -d.cross(u).dot(w);
+        let err = 1e-14 * d.abs().max_element() * u.abs().max_element() * w.abs().max_element();
+        snapped_sign(fast, err, tol * (tm - tk).length() * along, || orient3_value(p, q, tk, tm))
+    });
     locate_from_signs(s, t, ti)
 }
 
-/// Where point `x`, coplanar with `t`, lies in `t`, in a projection (`axis`) that is one-to-one
-/// on their plane.
-fn locate_2d(x: glam::DVec3, t: &TriGeom, ti: u32, axis: usize) -> Option<Simp> {
-    let s = [orient2(t.p[0], t.p[1], x, axis), orient2(t.p[1], t.p[2], x, axis), orient2(t.p[2], t.p[0], x, axis)];
+/// Where point `x`, lying in the plane of `t` within the snap distance, lies in `t`, in `t`'s
+/// projection, with the edge lines widened by `tol` (see `line_side`).
+fn locate_2d(x: DVec3, t: &TriGeom, ti: u32, tol: f64) -> Option<Simp> {
+    let s = [0, 1, 2].map(|k| line_side(t.p[k], t.p[(k + 1) % 3], x, t.axis, tol));
     locate_from_signs(s, t, ti)
 }
 
-fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32) -> Option<PairOut> {
-    let sb = b.p.map(|q| a.side(q));
+/// Whether segments `p1 p2` and `q1 q2`, lying in one plane, cross at a point interior to both
+/// (not within `tol` of either's line at the other's ends). The p's are compared with the line of
+/// the q's in projection `axis_p`, the q's with the line of the p's in `axis_q`: the axes of the
+/// triangles the ends are located in, so these signs are the ones the locations used.
+fn edges_cross(p1: DVec3, p2: DVec3, q1: DVec3, q2: DVec3, axis_p: usize, axis_q: usize, tol: f64) -> bool {
+    let d1 = line_side(q1, q2, p1, axis_p, tol);
+    let d2 = line_side(q1, q2, p2, axis_p, tol);
+    if d1 * d2 >= 0 {
+        return false;
+    }
+    let d3 = line_side(p1, p2, q1, axis_q, tol);
+    let d4 = line_side(p1, p2, q2, axis_q, tol);
+    d3 * d4 < 0
+}
+
+/// One candidate pair. Every sign is exact except that it is zero when the point concerned lies
+/// within `tol` (the snap distance, `MERGE_DISTANCE` times the inputs' size) of the plane, line
+/// or point it is compared with. That is what makes faces which coincide only up to rounding
+/// (copies rotated or translated together) coincide for the boolean: a vertex of one input that
+/// rounding put 1e-16 off a face of the other is on it, two faces whose corners are all on each
+/// other's planes are coplanar and decided in 2D, and an edge lying in the other triangle's plane
+/// meets it where it crosses its edges in that plane, not where a nearly parallel Plücker product
+/// says. Outside the snap band every sign is the exact one.
+fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64) -> Option<PairOut> {
+    let sb = b.p.map(|q| a.side(q, tol));
     if one_side(sb) {
         return None;
     }
-    let mut out = PairOut { ta, tb, points: Vec::new(), seg_a: Vec::new(), seg_b: Vec::new(), coplanar: 0 };
-    if sb == [0; 3] {
-        coplanar(a, ta, b, tb, &mut out);
-        return (!out.points.is_empty()).then_some(out);
-    }
-    let sa = a.p.map(|q| b.side(q));
+    let sa = a.p.map(|q| b.side(q, tol));
     if one_side(sa) {
         return None;
     }
+    let mut out = PairOut { ta, tb, points: Vec::new(), seg_a: Vec::new(), seg_b: Vec::new(), coplanar: 0 };
+    if sb == [0; 3] && sa == [0; 3] {
+        coplanar(a, ta, b, tb, tol, &mut out);
+        return (!out.points.is_empty()).then_some(out);
+    }
+    // The edge (if any) of one triangle that lies in the other's plane: the common part is then
+    // where that edge meets the other triangle, found in the other's plane.
+    let edge_in_plane = |s: [i8; 3]| (0..3).find(|&k| s[k] == 0 && s[(k + 1) % 3] == 0 && s[(k + 2) % 3] != 0);
+    let a_edge_in_b = edge_in_plane(sa);
+    let b_edge_in_a = edge_in_plane(sb);
     // The triangles' common part lies on the line where their planes meet and is a segment or a
     // point. Its ends lie on the boundary of one triangle and in the other, so they are among the
     // points collected here: each edge of one triangle that crosses the other's plane, at the
@@ -145,24 +193,43 @@ fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32) -> Option<PairOut> {
     let mut pts: Vec<Key> = Vec::with_capacity(4);
     for k in 0..3 {
         let m = (k + 1) % 3;
-        if sa[k] * sa[m] < 0 {
-            if let Some(s) = crossing(a.p[k], a.p[m], b, tb) {
+        if sa[k] * sa[m] < 0 && b_edge_in_a.is_none() {
+            if let Some(s) = crossing(a.p[k], a.p[m], b, tb, tol) {
                 pts.push((se(a.e[k]), s));
             }
         }
         if sa[k] == 0 {
-            if let Some(s) = locate_2d(a.p[k], b, tb, b.axis) {
+            if let Some(s) = locate_2d(a.p[k], b, tb, tol) {
                 pts.push((sv(a.v[k]), s));
             }
         }
-        if sb[k] * sb[m] < 0 {
-            if let Some(s) = crossing(b.p[k], b.p[m], a, ta) {
+        if sb[k] * sb[m] < 0 && a_edge_in_b.is_none() {
+            if let Some(s) = crossing(b.p[k], b.p[m], a, ta, tol) {
                 pts.push((s, se(b.e[k])));
             }
         }
         if sb[k] == 0 {
-            if let Some(s) = locate_2d(b.p[k], a, ta, a.axis) {
+            if let Some(s) = locate_2d(b.p[k], a, ta, tol) {
                 pts.push((s, sv(b.v[k])));
+            }
+        }
+    }
+    // An edge of B in A's plane: the edges of A crossing B's plane cross it on that edge's
+    // line, so whether they meet B is whether they cross that edge, decided in A's plane (and
+    // the other way round).
+    if let Some(l) = b_edge_in_a {
+        let (q1, q2) = (b.p[l], b.p[(l + 1) % 3]);
+        for k in 0..3 {
+            if edges_cross(a.p[k], a.p[(k + 1) % 3], q1, q2, a.axis, a.axis, tol) {
+                pts.push((se(a.e[k]), se(b.e[l])));
+            }
+        }
+    }
+    if let Some(k) = a_edge_in_b {
+        let (p1, p2) = (a.p[k], a.p[(k + 1) % 3]);
+        for l in 0..3 {
+            if edges_cross(p1, p2, b.p[l], b.p[(l + 1) % 3], b.axis, b.axis, tol) {
+                pts.push((se(a.e[k]), se(b.e[l])));
             }
         }
     }
@@ -183,19 +250,19 @@ fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32) -> Option<PairOut> {
     Some(out)
 }
 
-/// Coplanar triangles: their common part is a convex polygon whose corners are vertices of one
-/// lying in the other and proper crossings of an edge of one with an edge of the other. The
-/// pieces of B's edges inside `ta` become constraints of `ta`, and A's edges inside `tb` of `tb`.
-fn coplanar(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, out: &mut PairOut) {
-    // Dropping `a`'s axis keeps `a` non-degenerate, hence is one-to-one on the common plane and
-    // keeps `b` non-degenerate too.
-    let axis = a.axis;
+/// Coplanar triangles (every corner of each within the snap distance of the other's plane):
+/// their common part is a convex polygon whose corners are vertices of one lying in the other
+/// and proper crossings of an edge of one with an edge of the other. The pieces of B's edges
+/// inside `ta` become constraints of `ta`, and A's edges inside `tb` of `tb`. A point of one is
+/// located in the other in the other's projection, as the non-coplanar pairs do, so every pair
+/// that locates a point decides alike.
+fn coplanar(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64, out: &mut PairOut) {
     let mut pts: Vec<Key> = Vec::with_capacity(6);
     for k in 0..3 {
-        if let Some(s) = locate_2d(a.p[k], b, tb, axis) {
+        if let Some(s) = locate_2d(a.p[k], b, tb, tol) {
             pts.push((sv(a.v[k]), s));
         }
-        if let Some(s) = locate_2d(b.p[k], a, ta, axis) {
+        if let Some(s) = locate_2d(b.p[k], a, ta, tol) {
             pts.push((s, sv(b.v[k])));
         }
     }
@@ -203,14 +270,7 @@ fn coplanar(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, out: &mut PairOut) {
         let (p1, p2) = (a.p[k], a.p[(k + 1) % 3]);
         for l in 0..3 {
             let (q1, q2) = (b.p[l], b.p[(l + 1) % 3]);
-            let d1 = orient2(q1, q2, p1, axis);
-            let d2 = orient2(q1, q2, p2, axis);
-            if d1 * d2 >= 0 {
-                continue;
-            }
-            let d3 = orient2(p1, p2, q1, axis);
-            let d4 = orient2(p1, p2, q2, axis);
-            if d3 * d4 < 0 {
+            if edges_cross(p1, p2, q1, q2, b.axis, a.axis, tol) {
                 pts.push((se(a.e[k]), se(b.e[l])));
             }
         }
@@ -220,8 +280,8 @@ fn coplanar(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, out: &mut PairOut) {
     if pts.len() >= 3 {
         // Three distinct points of a convex polygon of two triangles' common part span positive
         // area (they cannot be collinear: collinear common parts have at most two corners).
-        let same = orient2(a.p[0], a.p[1], a.p[2], axis) == orient2(b.p[0], b.p[1], b.p[2], axis);
-        out.coplanar = if same { 1 } else { -1 };
+        // The normals of (nearly) coplanar triangles are (nearly) parallel or opposite.
+        out.coplanar = if a.n.dot(b.n) > 0.0 { 1 } else { -1 };
     }
     // Each edge of one triangle meets the other (a convex set) in a segment whose ends are among
     // the points: those whose simplex on that side is the edge or one of its end vertices.

@@ -65,6 +65,50 @@ pub fn projection_axis(a: DVec3, b: DVec3, c: DVec3) -> Option<usize> {
     [first, (first + 1) % 3, (first + 2) % 3].into_iter().find(|&axis| orient2(a, b, c, axis) != 0)
 }
 
+/// The sign of `orient3`-like determinant whose true value is within `err` of `fast`, snapped to
+/// zero when the true value is at most `thr` in magnitude. `exact` computes the value exactly in
+/// sign (the `robust` adaptive predicate) and is called only when the interval `fast +- err`
+/// straddles the threshold, so the decision is "is the true value within `thr`", not "is the
+/// rounded value", and the sign outside the band is the exact sign.
+pub fn snapped_sign(fast: f64, err: f64, thr: f64, exact: impl FnOnce() -> f64) -> i8 {
+    let m = fast.abs();
+    if m + err <= thr {
+        0
+    } else if m - err > thr {
+        sign(fast)
+    } else {
+        let v = exact();
+        if v.abs() <= thr {
+            0
+        } else {
+            sign(v)
+        }
+    }
+}
+
+/// Which side of the line through `a` and `b` the point `x` lies on, in the projection along
+/// `axis`, for a point known to lie (within the snap distance) in a plane that the projection
+/// keeps non-degenerate: zero when `x` is within `tol` of the line in 3D, else the exact sign of
+/// `orient2`. The snap is decided on the 3D distance, so it does not depend on which triangle's
+/// projection asks; the endpoints are taken in a canonical (lexicographic) order so both
+/// directions of an edge give the same decision, with the sign flipped.
+pub fn line_side(a: DVec3, b: DVec3, x: DVec3, axis: usize, tol: f64) -> i8 {
+    let lex = |p: DVec3, q: DVec3| {
+        p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(p.z.total_cmp(&q.z)) == std::cmp::Ordering::Less
+    };
+    if !lex(a, b) && a != b {
+        return -line_side(b, a, x, axis, tol);
+    }
+    let e = b - a;
+    // |e x (x - a)| is |e| times the distance of x from the line; its rounding error (a few ulps
+    // of |e| |x - a|) is far below tol |e| for any point within the inputs' bounding box.
+    let c = e.cross(x - a);
+    if c.length_squared() <= tol * tol * e.length_squared() {
+        return 0;
+    }
+    orient2(a, b, x, axis)
+}
+
 pub fn sign(x: f64) -> i8 {
     if x > 0.0 {
         1

@@ -23,15 +23,48 @@ pub struct TriGeom {
     /// which matters because an exactly coplanar orientation is the slowest case of the
     /// adaptive predicate.
     pub flat: Option<(usize, i8)>,
+    /// The normal `(p[1] - p[0]) x (p[2] - p[0])` rounded to f64, its length, and a bound on
+    /// the rounding error of each component.
+    pub n: DVec3,
+    pub n_len: f64,
+    pub n_err: f64,
 }
 
 impl TriGeom {
-    /// The sign of `predicates::orient3(p[0], p[1], p[2], q)`, by a comparison when the
-    /// triangle lies in an axis plane: orient3 is -n.(q - p[0]), and n = n_k e_k there.
-    pub fn side(&self, q: DVec3) -> i8 {
+    pub fn new(v: [u32; 3], e: [u32; 3], p: [DVec3; 3], axis: usize) -> TriGeom {
+        let flat = (0..3)
+            .find(|&k| p[0][k] == p[1][k] && p[1][k] == p[2][k])
+            .map(|k| (k, crate::predicates::orient2(p[0], p[1], p[2], k)));
+        let (d1, d2) = (p[1] - p[0], p[2] - p[0]);
+        let n = d1.cross(d2);
+        // Each component is a difference of two products of rounded differences: its error is
+        // at most a few ulps of |d1| |d2|, bounded generously.
+        let n_err = 1e-15 * d1.abs().max_element() * d2.abs().max_element();
+        TriGeom { v, e, p, axis, flat, n, n_len: n.length(), n_err }
+    }
+
+    /// The sign of `predicates::orient3(p[0], p[1], p[2], q)` (positive below the plane), snapped
+    /// to zero when `q` lies within `tol` of the triangle's plane. By a comparison when the
+    /// triangle lies in an axis plane (orient3 is -n.(q - p[0]), and n = n_k e_k there); else by
+    /// the rounded normal with an error bound, falling back to the exact predicate only when the
+    /// rounded value cannot decide (see `snapped_sign`).
+    pub fn side(&self, q: DVec3, tol: f64) -> i8 {
+        use crate::predicates::{orient3_value, sign, snapped_sign};
         match self.flat {
-            Some((k, s)) => -s * crate::predicates::sign(q[k] - self.p[0][k]),
-            None => crate::predicates::orient3(self.p[0], self.p[1], self.p[2], q),
+            Some((k, s)) => {
+                let d = q[k] - self.p[0][k];
+                if d.abs() <= tol {
+                    0
+                } else {
+                    -s * sign(d)
+                }
+            }
+            None => {
+                let w = q - self.p[0];
+                let fast = -self.n.dot(w);
+                let err = (self.n_err + 1e-15 * self.n.abs().max_element()) * w.abs().element_sum();
+                snapped_sign(fast, err, tol * self.n_len, || orient3_value(self.p[0], self.p[1], self.p[2], q))
+            }
         }
     }
 }
@@ -179,12 +212,7 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
         .zip(tri_edges.par_iter())
         .map(|(t, e)| {
             let p = t.map(|v| mesh.positions[v as usize]);
-            projection_axis(p[0], p[1], p[2]).map(|axis| {
-                let flat = (0..3)
-                    .find(|&k| p[0][k] == p[1][k] && p[1][k] == p[2][k])
-                    .map(|k| (k, crate::predicates::orient2(p[0], p[1], p[2], k)));
-                TriGeom { v: *t, e: *e, p, axis, flat }
-            })
+            projection_axis(p[0], p[1], p[2]).map(|axis| TriGeom::new(*t, *e, p, axis))
         })
         .collect();
     // The closedness check compares a floating-point area with zero; exactly collinear corners

@@ -107,34 +107,27 @@ fn fuzz_grid_boxes_match_exact_volumes() {
 }
 
 #[test]
-fn fuzz_grid_boxes_rotated_together_are_exact_or_refused() {
-    // Rotated, faces that were coplanar are coplanar only up to rounding: they cross at angles
-    // of order 1e-16, where constructed points are ill-conditioned. Today's behaviour, asserted:
-    // every result returned passes every check with the exact volume to rounding, and every other
-    // case is refused with `CsgError::Robustness` (never an invalid mesh reported valid). About
-    // half of these cases are refused today; the fix is to treat faces coplanar within rounding
-    // as coplanar (snapping them onto one plane before the narrow phase).
-    let mut refused = 0;
-    for seed in 500..560 {
+fn fuzz_grid_boxes_rotated_together_are_exact() {
+    // Rotated, faces that were coplanar are coplanar only up to rounding (1e-16 apart, crossing
+    // at angles of 1e-16). The boolean snaps such near-coincidences within its one tolerance, so
+    // every operation must succeed (no `CsgError::Robustness`), pass every check and give the
+    // exact volume to rounding. Seeds 500..560 are the pairs of which 34 were refused before the
+    // snapping; seeds 560..760 are also translated far from the origin.
+    for_seeds(260, 500, |seed| {
         let mut rng = Rng(seed * 0x9E37_79B9_7F4A_7C15 + 5);
         let ((la, ha), (lb, hb)) = (grid_box(&mut rng), grid_box(&mut rng));
         let r = rng.rotation();
-        let (a, b) = (transformed(&cuboid(la, ha, 1), r, DVec3::ZERO), transformed(&cuboid(lb, hb, 2), r, DVec3::ZERO));
+        let shift =
+            if seed < 560 { DVec3::ZERO } else { (DVec3::new(rng.unit(), rng.unit(), rng.unit()) - 0.5) * 200.0 };
+        let (a, b) = (transformed(&cuboid(la, ha, 1), r, shift), transformed(&cuboid(lb, hb, 2), r, shift));
         let vi = box_volume(la.max(lb), ha.min(hb));
         let (va, vb) = (box_volume(la, ha), box_volume(lb, hb));
         for (op, want) in [(Op::Union, va + vb - vi), (Op::Difference, va - vi), (Op::Intersection, vi)] {
-            match boolean(&a, &b, op) {
-                Ok(out) => {
-                    let got = check_output(&out, &a, &b, &format!("seed {seed} {op:?}"));
-                    assert!((got - want).abs() <= 1e-9 * va.max(vb), "seed {seed} {op:?}: {got} != {want}");
-                }
-                Err(csg::CsgError::Robustness { .. }) => refused += 1,
-                Err(e) => panic!("seed {seed} {op:?}: unexpected error {e}"),
-            }
+            let out = boolean(&a, &b, op).unwrap_or_else(|e| panic!("seed {seed} {op:?}: {e}"));
+            let got = check_output(&out, &a, &b, &format!("seed {seed} {op:?}"));
+            assert!((got - want).abs() <= 1e-9 * va.max(vb), "seed {seed} {op:?}: {got} != {want}");
         }
-    }
-    eprintln!("rotated grid boxes: {refused} of 180 operations refused");
-    assert!(refused < 180 - 40, "{refused} of 180 refused: fewer results than today");
+    });
 }
 
 /// A positively oriented tetrahedron with corners on a 4-point grid.
@@ -162,6 +155,23 @@ fn fuzz_grid_tetrahedra() {
         let mut rng = Rng(seed * 0x9E37_79B9_7F4A_7C15 + 11);
         let (a, b) = (grid_tetra(&mut rng), grid_tetra(&mut rng));
         all_ops(&a, &b, &format!("seed {seed} tetrahedra {:?} / {:?}", a.positions, b.positions));
+    });
+}
+
+#[test]
+fn fuzz_grid_tetrahedra_moved_together_keep_volumes() {
+    // Grid tetrahedra share vertices, edges and faces in every combination; moved rigidly as one
+    // they share them only up to rounding, and the volumes must not change.
+    for_seeds(300, 5000, |seed| {
+        let mut rng = Rng(seed * 0x9E37_79B9_7F4A_7C15 + 13);
+        let (a, b) = (grid_tetra(&mut rng), grid_tetra(&mut rng));
+        let (u0, d0, i0) = all_ops(&a, &b, &format!("seed {seed} unmoved"));
+        let (r, s) = (rng.rotation(), DVec3::new(rng.unit(), rng.unit(), rng.unit()) * 20.0);
+        let (u, d, i) = all_ops(&transformed(&a, r, s), &transformed(&b, r, s), &format!("seed {seed} moved"));
+        let scale = a.signed_volume().max(b.signed_volume());
+        for (x, y, w) in [(u, u0, "union"), (d, d0, "difference"), (i, i0, "intersection")] {
+            assert!((x - y).abs() <= 1e-9 * scale, "seed {seed} {w}: {x} moved vs {y}");
+        }
     });
 }
 

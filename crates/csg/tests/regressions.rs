@@ -74,3 +74,58 @@ fn regression_edge_contact_union_is_two_manifold_solids() {
     // 8 + 8 corners, the two on the shared edge duplicated rather than shared.
     assert_eq!(out.mesh.positions.len(), 16);
 }
+
+/// The rotation the rotated-box regressions use: generic, so faces that are coplanar before it
+/// are coplanar only up to rounding after it.
+fn generic_rotation() -> glam::DMat3 {
+    glam::DMat3::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7)
+}
+
+/// Checks all three operations on two grid boxes rotated together against the exact volumes.
+fn rotated_boxes(la: DVec3, ha: DVec3, lb: DVec3, hb: DVec3, what: &str) {
+    let r = generic_rotation();
+    let shift = v(12.5, -3.25, 40.0);
+    let a = csg::shapes::transformed(&cuboid(la, ha, 1), r, shift);
+    let b = csg::shapes::transformed(&cuboid(lb, hb, 2), r, shift);
+    let vol = |lo: DVec3, hi: DVec3| {
+        let d = (hi - lo).max(DVec3::ZERO);
+        d.x * d.y * d.z
+    };
+    let (va, vb, vi) = (vol(la, ha), vol(lb, hb), vol(la.max(lb), ha.min(hb)));
+    let (u, d, i) = all_ops(&a, &b, what);
+    for (got, want, op) in [(u, va + vb - vi, "union"), (d, va - vi, "difference"), (i, vi, "intersection")] {
+        assert!((got - want).abs() <= 1e-9 * va.max(vb), "{what} {op}: {got} != {want}");
+    }
+}
+
+/// Rotated grid seed 502: a slab [2, 3] x [0, 4] x [0, 4] through the bottom face of the box
+/// [0, 4] x [0, 4] x [2, 4], sharing its top and two side faces. After the rotation the shared
+/// faces were 1e-16 apart and crossed at angles of 1e-16, and every operation was refused with
+/// `CsgError::Robustness`; vertices and faces within the snap distance now coincide exactly for
+/// every predicate.
+#[test]
+fn regression_rotated_slab_through_a_face_with_shared_faces() {
+    rotated_boxes(v(0., 0., 2.), v(4., 4., 4.), v(2., 0., 0.), v(3., 4., 4.), "seed 502");
+}
+
+/// Rotated grid seed 522: a box inside another touching its top face from inside (coincident
+/// faces with the same normal), where the rotated corners of the inner box lay a rounding error
+/// above or below the outer face.
+#[test]
+fn regression_rotated_box_touching_a_face_from_inside() {
+    rotated_boxes(v(0., 0., 0.), v(4., 3., 2.), v(1., 1., 1.), v(3., 2., 2.), "seed 522");
+}
+
+/// Rotated grid seed 540: two boxes sharing two corners, the edge between them and parts of four
+/// faces.
+#[test]
+fn regression_rotated_boxes_sharing_a_corner_and_faces() {
+    rotated_boxes(v(1., 0., 0.), v(2., 3., 4.), v(1., 0., 0.), v(3., 1., 4.), "seed 540");
+}
+
+/// Rotated grid seed 525: a box touching another's face from outside (opposite normals) whose
+/// top face lies in the plane of the other's top face without overlapping it.
+#[test]
+fn regression_rotated_box_touching_a_face_from_outside() {
+    rotated_boxes(v(0., 0., 0.), v(3., 2., 2.), v(1., 2., 1.), v(2., 3., 2.), "seed 525");
+}
