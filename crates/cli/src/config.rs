@@ -8,6 +8,7 @@ use centerline::FrameMode;
 use glam::{DVec2, DVec3};
 use serde::Deserialize;
 use serde_json::json;
+use std::collections::BTreeMap;
 use std::path::Path;
 use sweep::cases::{self, IdealizedParams, PatientInput, RegionSet, SectionInput};
 use sweep::{Interp, Shape};
@@ -185,7 +186,13 @@ struct SectionsFile {
     interpolation: Option<String>,
     /// Region names, one per radius, from the lumen outwards.
     layers: Option<Vec<String>>,
+    /// One loft of nested layer boundaries (absent when `solids` is given).
+    #[serde(default)]
     stations: Vec<StationJson>,
+    /// Named solids, each its own list of stations lofted alone (AneuPy's MakeCut workflow).
+    solids: Option<BTreeMap<String, Vec<StationJson>>>,
+    /// Output region name -> expression over solid names (`+`, `-`, `&`, parentheses).
+    regions: Option<BTreeMap<String, String>>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -291,26 +298,13 @@ fn region_by_name(n: &str) -> Option<Region> {
     Region::ALL.into_iter().find(|r| r.name() == n || r.aneupy_name() == n)
 }
 
-pub fn sections_case(a: &SectionsArgs, mut interp: Interp) -> Result<Case, Failure> {
-    check_common(&a.common)?;
-    let text = read(&a.config, "config")?;
-    let f: SectionsFile = parse_json(&a.config, &text)?;
-    let frame = match f.frame.as_deref() {
-        None | Some("tangent") => FrameMode::RotationMinimising,
-        Some("z") => FrameMode::FixedZ,
-        Some(o) => return Err(Failure::Input(format!("frame = {o:?}: use \"tangent\" or \"z\""))),
-    };
-    match f.interpolation.as_deref() {
-        None | Some("pchip") => {}
-        Some("c2") => interp = Interp::C2,
-        Some(o) => return Err(Failure::Input(format!("interpolation = {o:?}: use \"pchip\" or \"c2\""))),
-    }
-    let input: Vec<SectionInput> = f
-        .stations
+/// The stations of one loft; `list` names them in messages ("stations", "solids.outer").
+fn parse_stations(stations: &[StationJson], list: &str) -> Result<Vec<SectionInput>, Failure> {
+    stations
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let name = s.name.clone().unwrap_or_else(|| format!("stations[{i}]"));
+            let name = s.name.clone().unwrap_or_else(|| format!("{list}[{i}]"));
             let mut shapes: Vec<Shape> = Vec::with_capacity(s.radii.len());
             for (b, v) in s.radii.iter().enumerate() {
                 let shape = parse_shape(v, &format!("{name}.radii[{b}]"), shapes.last())?;
@@ -324,7 +318,34 @@ pub fn sections_case(a: &SectionsArgs, mut interp: Interp) -> Result<Case, Failu
                 shapes,
             })
         })
-        .collect::<Result<_, Failure>>()?;
+        .collect()
+}
+
+/// What a sections file describes: one loft of nested layers, or named solids combined by
+/// expressions (built by `crate::solids`).
+pub enum Sections {
+    Loft(Box<Case>),
+    Solids(crate::solids::SolidsInput),
+}
+
+pub fn sections_input(a: &SectionsArgs, mut interp: Interp) -> Result<Sections, Failure> {
+    check_common(&a.common)?;
+    let text = read(&a.config, "config")?;
+    let f: SectionsFile = parse_json(&a.config, &text)?;
+    let frame = match f.frame.as_deref() {
+        None | Some("tangent") => FrameMode::RotationMinimising,
+        Some("z") => FrameMode::FixedZ,
+        Some(o) => return Err(Failure::Input(format!("frame = {o:?}: use \"tangent\" or \"z\""))),
+    };
+    match f.interpolation.as_deref() {
+        None | Some("pchip") => {}
+        Some("c2") => interp = Interp::C2,
+        Some(o) => return Err(Failure::Input(format!("interpolation = {o:?}: use \"pchip\" or \"c2\""))),
+    }
+    if f.solids.is_some() || f.regions.is_some() {
+        return solids_input(a, f, frame, interp).map(Sections::Solids);
+    }
+    let input = parse_stations(&f.stations, "stations")?;
     let nr = input.first().map_or(0, |s| s.shapes.len());
     let layers = match &f.layers {
         Some(names) => names
@@ -346,7 +367,61 @@ pub fn sections_case(a: &SectionsArgs, mut interp: Interp) -> Result<Case, Failu
         "layers": layers.iter().map(|r| r.name()).collect::<Vec<_>>(),
         "stations": input.len(),
     });
-    Ok(Case { mode: "sections", inputs, loft, stack, names: RegionSet::Layered, warnings: Vec::new() })
+    Ok(Sections::Loft(Box::new(Case {
+        mode: "sections",
+        inputs,
+        loft,
+        stack,
+        names: RegionSet::Layered,
+        warnings: Vec::new(),
+    })))
+}
+
+/// The `solids` and `regions` of a sections file, checked for what can be checked before any
+/// loft is built (the expressions are parsed by `crate::solids`).
+fn solids_input(
+    a: &SectionsArgs,
+    f: SectionsFile,
+    frame: FrameMode,
+    interp: Interp,
+) -> Result<crate::solids::SolidsInput, Failure> {
+    let (Some(solids), Some(regions)) = (f.solids, f.regions) else {
+        return Err(Failure::Input(
+            "solids / regions: give both, the named solids and the regions built from them (e.g. \"wall\": \"outer - lumen\")".into(),
+        ));
+    };
+    if !f.stations.is_empty() {
+        return Err(Failure::Input(
+            "stations: give either stations (one loft of nested layers) or solids and regions, not both".into(),
+        ));
+    }
+    if let Some(l) = &f.layers {
+        return Err(Failure::Input(format!(
+            "layers = {l:?}: with solids the regions are named by the \"regions\" object; remove \"layers\""
+        )));
+    }
+    if solids.is_empty() || regions.is_empty() {
+        return Err(Failure::Input(format!(
+            "{} = {{}}: give at least one entry",
+            if solids.is_empty() { "solids" } else { "regions" }
+        )));
+    }
+    let solids = solids
+        .iter()
+        .map(|(name, stations)| Ok((name.clone(), parse_stations(stations, &format!("solids.{name}"))?)))
+        .collect::<Result<Vec<_>, Failure>>()?;
+    let regions = regions
+        .into_iter()
+        .map(|(name, expr)| {
+            let region = Region::ALL.into_iter().find(|r| r.name() == name).ok_or_else(|| {
+                Failure::Input(format!(
+                    "regions.{name}: unknown region {name:?}; use lumen, ilt, intima, media, adventitia or wall"
+                ))
+            })?;
+            Ok((region, expr))
+        })
+        .collect::<Result<Vec<_>, Failure>>()?;
+    Ok(crate::solids::SolidsInput { config: a.config.display().to_string(), frame, interp, solids, regions })
 }
 
 fn parse_table(path: &Path, what: &str, cols: usize) -> Result<Vec<Vec<f64>>, Failure> {

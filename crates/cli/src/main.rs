@@ -9,6 +9,7 @@ mod cohort;
 mod config;
 mod preview;
 mod report;
+mod solids;
 
 use aneumesh_core::{FaceTag, Tolerances};
 use aneumesh_io::{OutputSet, Surface};
@@ -75,7 +76,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
     let tol = Tolerances::default();
     let (case, common) = match &cli.command {
         Command::Idealized(a) => (config::idealized_case(a, interp(a.common.interp))?, &a.common),
-        Command::Sections(a) => (config::sections_case(a, interp(a.common.interp))?, &a.common),
+        Command::Sections(a) => match config::sections_input(a, interp(a.common.interp))? {
+            config::Sections::Loft(case) => (*case, &a.common),
+            config::Sections::Solids(input) => return solids::run(&input, &a.common, &tol),
+        },
         Command::Patient(a) => (config::patient_case(a, interp(a.common.interp), &tol)?, &a.common),
         Command::Cohort(a) => return cohort::run(a),
         Command::Boolean(_) | Command::Cut(_) => return boolean::run(&cli.command),
@@ -170,24 +174,7 @@ pub fn produce(
         let name = case.names.file_name(region);
         let gids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
         let surface = Surface { name, mesh: &mesh, global_node_ids: &gids, face_name: &face_name };
-        let mut files = Vec::new();
-        for f in &formats {
-            let bytes = match f {
-                Format::Stl if common.stl_ascii => aneumesh_io::stl_ascii(&surface, true).into_bytes(),
-                Format::Stl => aneumesh_io::stl_binary(&surface),
-                Format::Obj => aneumesh_io::obj(&surface).into_bytes(),
-                // In a volume run `vtk` is the legacy volume mesh, below.
-                Format::Vtk if !volume_run => aneumesh_io::vtk_legacy(&surface).into_bytes(),
-                Format::Vtp => aneumesh_io::vtp(&surface, common.vtp_binary).into_bytes(),
-                _ => continue,
-            };
-            let file = format!("{name}.{f}");
-            if !files.contains(&file) {
-                out.add(&file, bytes);
-                files.push(file);
-            }
-        }
-        region_files.push(files);
+        region_files.push(add_surface(&mut out, &surface, &formats, common, volume_run));
         stats.push(mesh);
     }
     let mut volume_files = Vec::new();
@@ -251,6 +238,34 @@ pub fn produce(
     let text = serde_json::to_string_pretty(&report).expect("report serialises") + "\n";
     out.add("report.json", text.into_bytes());
     Ok(Produced { out, report, model, meshes: stats })
+}
+
+/// Encodes one region surface in each surface format of `formats` into `out` and returns the
+/// file names. In a volume run `vtk` is the legacy volume mesh, so it is skipped here.
+pub fn add_surface(
+    out: &mut OutputSet,
+    surface: &Surface,
+    formats: &[Format],
+    common: &Common,
+    volume_run: bool,
+) -> Vec<String> {
+    let mut files = Vec::new();
+    for f in formats {
+        let bytes = match f {
+            Format::Stl if common.stl_ascii => aneumesh_io::stl_ascii(surface, true).into_bytes(),
+            Format::Stl => aneumesh_io::stl_binary(surface),
+            Format::Obj => aneumesh_io::obj(surface).into_bytes(),
+            Format::Vtk if !volume_run => aneumesh_io::vtk_legacy(surface).into_bytes(),
+            Format::Vtp => aneumesh_io::vtp(surface, common.vtp_binary).into_bytes(),
+            _ => continue,
+        };
+        let file = format!("{}.{f}", surface.name);
+        if !files.contains(&file) {
+            out.add(&file, bytes);
+            files.push(file);
+        }
+    }
+    files
 }
 
 /// Adds the flow extensions the flags ask for to the case's loft.
