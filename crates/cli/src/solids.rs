@@ -408,8 +408,9 @@ struct Interface {
 /// A piece of source triangle g lies on g's solid S. It keeps S's outward orientation when the
 /// region lies inside S there (S bounds it from outside), and is reversed when S was subtracted
 /// (S bounds a cavity). The rule:
-/// - a triangle with a twin in another region, or whose source has reversed pieces in exactly
-///   one other region, lies on the interface between the two: `interface_tag`;
+/// - a triangle with a twin in another region (or lying on that region's piece of the same
+///   source triangle, facing the other way) is on the interface between the two:
+///   `interface_tag`;
 /// - otherwise a piece in S's orientation is the region's own boundary: a cap of S is the
 ///   region's inlet or outlet, the tube is the outer wall (the lumen wall for the lumen);
 /// - otherwise (a reversed piece with nothing written inside it) it is the lumen wall: the
@@ -441,17 +442,32 @@ fn tag_regions(
         })
         .collect();
     let mut by_key: BTreeMap<[[u64; 3]; 3], Vec<(usize, usize, bool)>> = BTreeMap::new();
-    let mut by_source: BTreeMap<u32, Vec<(usize, bool)>> = BTreeMap::new();
+    let mut by_source: BTreeMap<u32, Vec<(usize, usize)>> = BTreeMap::new();
     for (r, m) in meshes.iter().enumerate() {
         for t in 0..m.triangles.len() {
             let (key, parity) = tri_key(m, t);
             by_key.entry(key).or_default().push((r, t, parity));
-            let occ = by_source.entry(m.face_ids[t]).or_default();
-            if !occ.contains(&(r, same[r][t])) {
-                occ.push((r, same[r][t]));
-            }
+            by_source.entry(m.face_ids[t]).or_default().push((r, t));
         }
     }
+    // A piece without a twin may still lie on another region's piece of the same source
+    // triangle, facing the other way: the two regions touch there but their triangles differ
+    // (a non-conforming interface). Its centroid inside that piece says so; this is only used
+    // to tag and report such pieces, so a plain floating-point test is enough.
+    let overlapping = |r: usize, t: usize| -> Option<usize> {
+        let m = &meshes[r];
+        let [a, b, c] = m.triangles[t].map(|v| m.positions[v as usize]);
+        let centroid = (a + b + c) / 3.0;
+        by_source[&m.face_ids[t]].iter().find_map(|&(q, u)| {
+            if q == r || same[q][u] == same[r][t] {
+                return None;
+            }
+            let [p0, p1, p2] = meshes[q].triangles[u].map(|v| meshes[q].positions[v as usize]);
+            let n = (p1 - p0).cross(p2 - p0);
+            let inside = [(p0, p1), (p1, p2), (p2, p0)].iter().all(|&(x, y)| (y - x).cross(centroid - x).dot(n) > 0.0);
+            inside.then_some(q)
+        })
+    };
     let mut pairs: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
     let mut tags: Vec<Vec<FaceTag>> = Vec::new();
     let mut errors = Vec::new();
@@ -460,11 +476,8 @@ fn tag_regions(
         for t in 0..m.triangles.len() {
             let (key, parity) = tri_key(m, t);
             let twin = by_key[&key].iter().find(|&&(q, _, p)| q != r && p != parity).map(|&(q, _, _)| q);
-            let g = m.face_ids[t];
-            let opposite: Vec<usize> =
-                by_source[&g].iter().filter(|&&(q, o)| q != r && o != same[r][t]).map(|&(q, _)| q).collect();
-            let partner = twin.or(if opposite.len() == 1 { Some(opposite[0]) } else { None });
-            let (s, i) = source(g);
+            let partner = twin.or_else(|| overlapping(r, t));
+            let (s, i) = source(m.face_ids[t]);
             let tag = match partner {
                 Some(q) => {
                     let e = pairs.entry((r.min(q), r.max(q))).or_default();
