@@ -1,8 +1,15 @@
-//! Broad phase: a bounding-volume hierarchy over triangle boxes (median split on the longest
-//! axis of the box centres), queried by boxes. Boxes are exact minima and maxima of input
-//! coordinates and are compared with `<=`, so triangles that merely touch are always candidates.
+//! Broad phase: a bounding-volume hierarchy over triangle boxes, queried by boxes. Boxes are
+//! exact minima and maxima of input coordinates and are compared with `<=`, so triangles that
+//! merely touch are always candidates.
+//!
+//! The tree is a linear BVH (Lauterbach et al. 2009): the boxes are sorted along a Morton
+//! (Z-order) curve of their centres, runs of `LEAF_SIZE` consecutive boxes are the leaves, and
+//! each level above joins pairs of neighbours, so the tree is implicit (no child pointers) and
+//! every step is a parallel sort or a parallel map. A median-split tree built top-down queried
+//! about as fast but took longer to build than the whole narrow phase on 256 x 256 tubes.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 #[derive(Clone, Copy, Debug)]
 pub struct Aabb {
@@ -37,95 +44,99 @@ impl Aabb {
 /// Leaves hold at most this many triangles.
 const LEAF_SIZE: usize = 4;
 
-#[derive(Clone, Copy, Debug)]
-struct Node {
-    bounds: Aabb,
-    /// Leaf: `order[first..first + count]`. Inner node (`count == 0`): the left child is the next
-    /// node and `first` is the right child.
-    first: u32,
-    count: u32,
+pub struct Bvh {
+    /// Triangle ids in Morton order of their box centres.
+    order: Vec<u32>,
+    /// `levels[0][i]` bounds leaf i (`order[i * LEAF_SIZE..]`, up to `LEAF_SIZE` entries);
+    /// `levels[k + 1][i]` bounds `levels[k][2 i]` and `levels[k][2 i + 1]`. The last level has one
+    /// box, the bounds of everything.
+    levels: Vec<Vec<Aabb>>,
 }
 
-pub struct Bvh {
-    nodes: Vec<Node>,
-    order: Vec<u32>,
+/// Spreads the low 21 bits of `x` to every third bit of a u64.
+fn spread(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f_0000_0000_ffff;
+    x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
 }
 
 impl Bvh {
-    pub fn build(boxes: &[Aabb]) -> Bvh {
-        let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
-        let mut nodes = Vec::with_capacity(2 * boxes.len() / LEAF_SIZE + 1);
-        let centres: Vec<DVec3> = boxes.iter().map(|b| b.lo + b.hi).collect();
-        if !boxes.is_empty() {
-            build_node(boxes, &centres, &mut order, 0, &mut nodes);
+    /// The tree over the boxes whose ids are `ids` (any subset of `boxes`, in any order); the
+    /// result depends only on the boxes and ids, not on the number of threads (ties in the
+    /// Morton order are broken by id).
+    pub fn build(boxes: &[Aabb], ids: Vec<u32>) -> Bvh {
+        if ids.is_empty() {
+            return Bvh { order: ids, levels: Vec::new() };
         }
-        Bvh { nodes, order }
+        let centre = |i: u32| boxes[i as usize].lo + boxes[i as usize].hi;
+        let (lo, hi) = ids
+            .par_iter()
+            .map(|&i| (centre(i), centre(i)))
+            .reduce(|| (DVec3::INFINITY, DVec3::NEG_INFINITY), |x, y| (x.0.min(y.0), x.1.max(y.1)));
+        let scale = DVec3::splat((1u64 << 21) as f64 - 1.0) / (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
+        let mut keyed: Vec<(u64, u32)> = ids
+            .par_iter()
+            .map(|&i| {
+                let q = ((centre(i) - lo) * scale).max(DVec3::ZERO);
+                ((spread(q.x as u64) << 2) | (spread(q.y as u64) << 1) | spread(q.z as u64), i)
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        let order: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
+        let leaves: Vec<Aabb> = order
+            .par_chunks(LEAF_SIZE)
+            .map(|c| c.iter().map(|&i| boxes[i as usize]).reduce(Aabb::union).unwrap())
+            .collect();
+        let mut levels = vec![leaves];
+        while levels.last().unwrap().len() > 1 {
+            let up: Vec<Aabb> =
+                levels.last().unwrap().par_chunks(2).map(|c| c.iter().copied().reduce(Aabb::union).unwrap()).collect();
+            levels.push(up);
+        }
+        Bvh { order, levels }
     }
 
     /// Bounds of everything, `None` when empty.
     pub fn bounds(&self) -> Option<Aabb> {
-        self.nodes.first().map(|n| n.bounds)
+        self.levels.last().map(|l| l[0])
     }
 
     /// Calls `f(i)` for every box overlapping `q`, in tree order (callers sort if order matters).
     pub fn query(&self, boxes: &[Aabb], q: &Aabb, mut f: impl FnMut(u32)) {
-        if self.nodes.is_empty() {
+        let Some(top) = self.levels.len().checked_sub(1) else {
             return;
-        }
-        let mut stack = [0u32; 64];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let me = stack[top];
-            let n = &self.nodes[me as usize];
-            if !n.bounds.overlaps(q) {
+        };
+        // (level, index) of pending nodes; each level adds at most one pending sibling, and
+        // there are at most 64 levels for any number of boxes that fits in memory.
+        let mut stack = [(0u8, 0u32); 128];
+        stack[0] = (top as u8, 0);
+        let mut n = 1;
+        while n > 0 {
+            n -= 1;
+            let (level, i) = stack[n];
+            if !self.levels[level as usize][i as usize].overlaps(q) {
                 continue;
             }
-            if n.count > 0 {
-                for &i in &self.order[n.first as usize..(n.first + n.count) as usize] {
-                    if boxes[i as usize].overlaps(q) {
-                        f(i);
+            if level == 0 {
+                let start = i as usize * LEAF_SIZE;
+                for &t in &self.order[start..(start + LEAF_SIZE).min(self.order.len())] {
+                    if boxes[t as usize].overlaps(q) {
+                        f(t);
                     }
                 }
             } else {
-                // A median split keeps the depth near log2(n / LEAF_SIZE), far below the
-                // stack's 64 entries (each level adds at most one pending node).
-                stack[top] = me + 1;
-                stack[top + 1] = n.first;
-                top += 2;
+                let below = &self.levels[level as usize - 1];
+                for c in [2 * i + 1, 2 * i] {
+                    if (c as usize) < below.len() {
+                        stack[n] = (level - 1, c);
+                        n += 1;
+                    }
+                }
             }
         }
     }
-}
-
-/// Builds the subtree over `order` (at `offset` in the full order); ties in the median split are
-/// broken by triangle index so the tree depends only on the input.
-fn build_node(boxes: &[Aabb], centres: &[DVec3], order: &mut [u32], offset: usize, nodes: &mut Vec<Node>) -> usize {
-    let bounds = order.iter().map(|&t| boxes[t as usize]).reduce(Aabb::union).unwrap();
-    let me = nodes.len();
-    nodes.push(Node { bounds, first: offset as u32, count: order.len() as u32 });
-    if order.len() <= LEAF_SIZE {
-        return me;
-    }
-    let (clo, chi) = order.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &t| {
-        (lo.min(centres[t as usize]), hi.max(centres[t as usize]))
-    });
-    let e = chi - clo;
-    let axis = if e.x >= e.y && e.x >= e.z {
-        0
-    } else if e.y >= e.z {
-        1
-    } else {
-        2
-    };
-    let mid = order.len() / 2;
-    order.select_nth_unstable_by(mid, |&a, &b| {
-        centres[a as usize][axis].total_cmp(&centres[b as usize][axis]).then(a.cmp(&b))
-    });
-    let (left, right) = order.split_at_mut(mid);
-    build_node(boxes, centres, left, offset, nodes);
-    let r = build_node(boxes, centres, right, offset + mid, nodes);
-    nodes[me].first = r as u32;
-    nodes[me].count = 0;
-    me
 }

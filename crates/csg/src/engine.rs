@@ -129,11 +129,22 @@ fn build_pool(a: &Prepared, b: &Prepared, pairs: &[PairOut]) -> Pool {
     // coordinates cannot be told apart by any later step, so they are merged into the lower id
     // (an input vertex when there is one), which inherits the lower-dimensional of the two
     // simplices on each side: that is where the merged point lies topologically. This is an
-    // identification by equal coordinates, not a tolerance.
+    // identification by equal coordinates, not a tolerance. A point at the coordinates of a
+    // constructed one lies within rounding of both surfaces, so it is a corner of a triangle of
+    // some pair (which named it) or constructed itself: only those are compared.
     let first_new = (na + nb) as usize;
     let mut rep: Vec<u32> = (0..pos.len() as u32).collect();
     if pos.len() > first_new {
-        let mut order: Vec<u32> = (0..pos.len() as u32).collect();
+        let mut order: Vec<u32> = pairs
+            .iter()
+            .flat_map(|p| {
+                let (va, vb) = (a.tris[p.ta as usize].v, b.tris[p.tb as usize].v);
+                va.into_iter().chain(vb.map(|v| bmap[v as usize]))
+            })
+            .chain(first_new as u32..pos.len() as u32)
+            .collect();
+        order.par_sort_unstable();
+        order.dedup();
         let bits = |i: u32| pos[i as usize].to_array().map(f64::to_bits);
         order.par_sort_unstable_by(|&x, &y| bits(x).cmp(&bits(y)).then(x.cmp(&y)));
         let mut i = 0;
@@ -477,38 +488,34 @@ fn classify(p: &Prepared, other: &Prepared, side: &Side, pool: &Pool, cuts: &[(u
         }
     }
     let map = |v: u32| if is_a { v } else { pool.bmap[v as usize] };
-    for (e, uses) in p.edge_uses.iter().enumerate() {
+    // The sub-triangles along edge k of triangle t, in chain order: the triangle itself when it
+    // was not retriangulated (one piece), else its retriangulation's list. Returned as a slice
+    // plus the node offset, so the loop over every edge of the input allocates nothing.
+    let subs = |t: u32, k: u8| -> (&[u32], u32) {
+        let s = side.slot[t as usize];
+        if s == u32::MAX {
+            (&[0], side.node_start[t as usize])
+        } else {
+            (&side.retri[s as usize].edge_sub[k as usize], side.node_start[t as usize])
+        }
+    };
+    for (uses, ends) in p.edge_uses.iter().zip(&p.edges) {
         let [(t1, k1), (t2, k2)] = *uses;
-        let chain = |t: u32, k: u8| -> (Vec<u32>, Vec<u32>) {
-            let g = &p.tris[t as usize];
-            let (a, b) = (map(g.v[k as usize]), map(g.v[(k as usize + 1) % 3]));
-            let s = side.slot[t as usize];
-            if s == u32::MAX {
-                (vec![a, b], vec![side.node_start[t as usize]])
-            } else {
-                // The chain's points are those of the work description; rebuild from the
-                // sub-triangles' corners is not needed because only ids at the ends matter for
-                // untouched edges, and touched ones carry their own piece list.
-                let r = &side.retri[s as usize];
-                let subs: Vec<u32> = r.edge_sub[k as usize].iter().map(|&x| side.node_start[t as usize] + x).collect();
-                (vec![a, b], subs)
-            }
-        };
-        let (ends1, sub1) = chain(t1, k1);
-        let (_, sub2) = chain(t2, k2);
-        let _ = e;
+        let (sub1, base1) = subs(t1, k1);
+        let (sub2, base2) = subs(t2, k2);
         if sub1.len() != sub2.len() {
             continue;
         }
         let m = sub1.len();
         for j in 0..m {
-            let (n1, n2) = (sub1[j], sub2[m - 1 - j]);
+            let (n1, n2) = (base1 + sub1[j], base2 + sub2[m - 1 - j]);
             if class[n1 as usize].is_some() || class[n2 as usize].is_some() {
                 continue;
             }
-            // The piece's end ids: shared by the two sub-triangles; found from n1's corners.
+            // The piece's end ids: the edge's own ends when it is one piece, else the edge the
+            // two sub-triangles share.
             let piece = if m == 1 {
-                Some((ends1[0], ends1[1]))
+                Some((map(ends[0]), map(ends[1])))
             } else {
                 shared_edge(side.nodes[n1 as usize], side.nodes[n2 as usize])
             };
@@ -576,8 +583,11 @@ fn classify(p: &Prepared, other: &Prepared, side: &Side, pool: &Pool, cuts: &[(u
 }
 
 fn shared_edge(a: [u32; 3], b: [u32; 3]) -> Option<(u32, u32)> {
-    let common: Vec<u32> = a.iter().copied().filter(|v| b.contains(v)).collect();
-    (common.len() == 2).then(|| (common[0], common[1]))
+    let mut common = a.iter().copied().filter(|v| b.contains(v));
+    match (common.next(), common.next(), common.next()) {
+        (Some(u), Some(v), None) => Some((u, v)),
+        _ => None,
+    }
 }
 
 /// Winding number of the closed surface `o` about `q`, by a ray from `q` along +x perturbed
@@ -680,12 +690,19 @@ pub fn run(a: &Prepared, b: &Prepared, op: Op) -> Result<Boolean, CsgError> {
     }
     let mut pos = pool.pos;
     let on_both: Vec<bool> = pool.in_a.iter().zip(&pool.in_b).map(|(x, y)| *x != NONE && *y != NONE).collect();
-    let (mut t1, mut p1) = (tris.clone(), pos.clone());
-    split_pinches(&mut t1, &provenance, &mut p1, &on_both, true);
-    if overused_edge(&t1, &on_both) {
+    // Pairing by angle first, by source where that leaves an edge used more than twice. Only
+    // triangles with a corner on both surfaces are changed, so only they are kept for the retry.
+    let marked = |v: u32| on_both[v as usize];
+    let kept: Vec<(usize, [u32; 3])> =
+        tris.iter().enumerate().filter(|(_, t)| t.iter().any(|&v| marked(v))).map(|(i, t)| (i, *t)).collect();
+    let n_pos = pos.len();
+    split_pinches(&mut tris, &provenance, &mut pos, &on_both, true);
+    if overused_edge(&tris, &on_both) {
+        for &(i, t) in &kept {
+            tris[i] = t;
+        }
+        pos.truncate(n_pos);
         split_pinches(&mut tris, &provenance, &mut pos, &on_both, false);
-    } else {
-        (tris, pos) = (t1, p1);
     }
     verify_near_curves(&tris, &pos, &on_both)?;
     let face_ids: Vec<u32> = provenance
@@ -845,7 +862,7 @@ fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, o
         return;
     }
     half.sort_unstable();
-    let tris_ro: Vec<[u32; 3]> = tris.to_vec();
+    let tris_ro: &[[u32; 3]] = tris;
     // Corner union-find: corner (t, k) is the use of tri[k] by triangle t.
     let mut dsu = Dsu((0..(tris.len() * 3) as u32).collect());
     let corner = |t: u32, k: u8| t * 3 + k as u32;
@@ -858,7 +875,7 @@ fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, o
         // Forward (lower id to higher) and backward uses, both sorted by (source, triangle).
         let fwd: Vec<_> = half[i..j].iter().filter(|h| h.1).collect();
         let bwd: Vec<_> = half[i..j].iter().filter(|h| !h.1).collect();
-        let pairs = if by_angle { pair_edge_uses(&fwd, &bwd, &tris_ro, pos) } else { pair_by_source(&fwd, &bwd) };
+        let pairs = if by_angle { pair_edge_uses(&fwd, &bwd, tris_ro, pos) } else { pair_by_source(&fwd, &bwd) };
         for (f, b) in pairs {
             // Triangle f runs u -> v at corners kf, kf + 1; b runs v -> u at kb, kb + 1.
             let (tf, kf) = (f.3, f.4);

@@ -67,12 +67,22 @@ pub fn all_pairs(a: &Prepared, b: &Prepared, tol: f64) -> Vec<PairOut> {
     if a.tris.is_empty() || b.tris.is_empty() {
         return Vec::new();
     }
-    let bvh = Bvh::build(&b.boxes);
-    let total = bvh.bounds().unwrap();
     let grow = DVec3::splat(tol);
-    (0..a.tris.len() as u32)
+    let bounds = |boxes: &[Aabb]| {
+        let b = boxes.par_iter().copied().reduce(|| boxes[0], Aabb::union);
+        Aabb { lo: b.lo - grow, hi: b.hi + grow }
+    };
+    // Only B's triangles within A's bounds can meet A: the tree is built over those alone.
+    let abox = bounds(&a.boxes);
+    let ids: Vec<u32> =
+        (0..b.tris.len() as u32).into_par_iter().filter(|&t| b.boxes[t as usize].overlaps(&abox)).collect();
+    let bvh = Bvh::build(&b.boxes, ids);
+    let Some(total) = bvh.bounds() else {
+        return Vec::new();
+    };
+    let per_a: Vec<Vec<PairOut>> = (0..a.tris.len() as u32)
         .into_par_iter()
-        .flat_map_iter(|ta| {
+        .map(|ta| {
             let mut cands = Vec::new();
             let bx = a.boxes[ta as usize];
             let q = Aabb { lo: bx.lo - grow, hi: bx.hi + grow };
@@ -80,9 +90,68 @@ pub fn all_pairs(a: &Prepared, b: &Prepared, tol: f64) -> Vec<PairOut> {
                 bvh.query(&b.boxes, &q, |tb| cands.push(tb));
             }
             cands.sort_unstable();
-            cands.into_iter().filter_map(move |tb| pair(&a.tris[ta as usize], ta, &b.tris[tb as usize], tb, tol))
+            let mut out = Vec::new();
+            let mut seen: Vec<Key> = Vec::new();
+            for tb in cands {
+                match pair(&a.tris[ta as usize], ta, &b.tris[tb as usize], tb, tol) {
+                    None => {}
+                    Some(Contact::Full(p)) => out.push(p),
+                    // A pair that meets in one point contributes only that point's name, so
+                    // once per triangle of A is enough: the fans of two caps sharing a centre
+                    // touch there in every pair of their triangles.
+                    Some(Contact::Point(k)) => {
+                        if !seen.contains(&k) {
+                            seen.push(k);
+                            out.push(PairOut {
+                                ta,
+                                tb,
+                                points: vec![k],
+                                seg_a: Vec::new(),
+                                seg_b: Vec::new(),
+                                coplanar: 0,
+                            });
+                        }
+                    }
+                }
+            }
+            out
         })
-        .collect()
+        .collect();
+    per_a.into_iter().flatten().collect()
+}
+
+/// What a pair of triangles has in common: one named point, or points and segments.
+enum Contact {
+    Point(Key),
+    Full(PairOut),
+}
+
+/// Coplanar triangles with a corner at the same coordinates whose other corners lie strictly
+/// outside one of the other's edge lines through that corner meet in that corner alone (the
+/// line separates them). Decided with the very signs the general test would use to locate those
+/// corners, so the two never disagree; it is the common case of two fans with one centre, which
+/// would otherwise cost the full coplanar test for every pair of their triangles.
+fn only_shared_corner(a: &TriGeom, b: &TriGeom, tol: f64) -> Option<Key> {
+    for i in 0..3 {
+        for j in 0..3 {
+            if a.p[i] != b.p[j] {
+                continue;
+            }
+            let c = a.p[i];
+            let (a1, a2) = (a.p[(i + 1) % 3], a.p[(i + 2) % 3]);
+            let (b1, b2) = (b.p[(j + 1) % 3], b.p[(j + 2) % 3]);
+            // The interior of a is on side `a.ccw` of its edges c -> a1 and a2 -> c.
+            let outside_a =
+                |x0: DVec3, x1: DVec3| [b1, b2].iter().all(|&x| line_side(x0, x1, x, a.axis, tol) == -a.ccw);
+            let outside_b =
+                |x0: DVec3, x1: DVec3| [a1, a2].iter().all(|&x| line_side(x0, x1, x, b.axis, tol) == -b.ccw);
+            if outside_a(c, a1) || outside_a(a2, c) || outside_b(c, b1) || outside_b(b2, c) {
+                return Some((sv(a.v[i]), sv(b.v[j])));
+            }
+            return None;
+        }
+    }
+    None
 }
 
 fn one_side(s: [i8; 3]) -> bool {
@@ -122,7 +191,7 @@ fn locate_from_signs(s: [i8; 3], t: &TriGeom, ti: u32) -> Option<Simp> {
 fn crossing(p: DVec3, q: DVec3, t: &TriGeom, ti: u32, tol: f64) -> Option<Simp> {
     let (p, q) = if (p.x, p.y, p.z) <= (q.x, q.y, q.z) { (p, q) } else { (q, p) };
     let d = q - p;
-    let along = (d.dot(t.n) / t.n_len).abs();
+    let along = (d.dot(t.n) / t.n.length()).abs();
     let s = [0, 1, 2].map(|k| {
         let (tk, tm) = (t.p[k], t.p[(k + 1) % 3]);
         let (u, w) = (tk - p, tm - p);
@@ -163,7 +232,7 @@ fn edges_cross(p1: DVec3, p2: DVec3, q1: DVec3, q2: DVec3, axis_p: usize, axis_q
 /// other's planes are coplanar and decided in 2D, and an edge lying in the other triangle's plane
 /// meets it where it crosses its edges in that plane, not where a nearly parallel Plücker product
 /// says. Outside the snap band every sign is the exact one.
-fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64) -> Option<PairOut> {
+fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64) -> Option<Contact> {
     let sb = b.p.map(|q| a.side(q, tol));
     if one_side(sb) {
         return None;
@@ -174,8 +243,11 @@ fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64) -> Option<PairOut>
     }
     let mut out = PairOut { ta, tb, points: Vec::new(), seg_a: Vec::new(), seg_b: Vec::new(), coplanar: 0 };
     if sb == [0; 3] && sa == [0; 3] {
+        if let Some(k) = only_shared_corner(a, b, tol) {
+            return Some(Contact::Point(k));
+        }
         coplanar(a, ta, b, tb, tol, &mut out);
-        return (!out.points.is_empty()).then_some(out);
+        return (!out.points.is_empty()).then_some(Contact::Full(out));
     }
     // The edge (if any) of one triangle that lies in the other's plane: the common part is then
     // where that edge meets the other triangle, found in the other's plane.
@@ -237,7 +309,7 @@ fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64) -> Option<PairOut>
     pts.dedup();
     match pts.len() {
         0 => return None,
-        1 => {}
+        1 => return Some(Contact::Point(pts[0])),
         2 => {
             out.seg_a.push([pts[0], pts[1]]);
             out.seg_b.push([pts[0], pts[1]]);
@@ -247,7 +319,7 @@ fn pair(a: &TriGeom, ta: u32, b: &TriGeom, tb: u32, tol: f64) -> Option<PairOut>
         _ => debug_assert!(false, "{} intersection points for a non-coplanar pair {ta} {tb}: {pts:?}", pts.len()),
     }
     out.points = pts;
-    Some(out)
+    Some(Contact::Full(out))
 }
 
 /// Coplanar triangles (every corner of each within the snap distance of the other's plane):

@@ -3,7 +3,6 @@
 //! triangles of each edge, each triangle's edges, projection axes and boxes).
 
 use crate::bvh::Aabb;
-use crate::predicates::projection_axis;
 use crate::CsgError;
 use aneumesh_core::TriMesh;
 use glam::DVec3;
@@ -22,25 +21,45 @@ pub struct TriGeom {
     /// the side of a point is a comparison of its k coordinate with c, not an orientation,
     /// which matters because an exactly coplanar orientation is the slowest case of the
     /// adaptive predicate.
-    pub flat: Option<(usize, i8)>,
-    /// The normal `(p[1] - p[0]) x (p[2] - p[0])` rounded to f64, its length, and a bound on
-    /// the rounding error of each component.
+    pub flat: Option<(u8, i8)>,
+    /// The normal `(p[1] - p[0]) x (p[2] - p[0])` rounded to f64 (its length and error bound
+    /// are recomputed where needed, which is cheaper than storing them for every triangle).
     pub n: DVec3,
-    pub n_len: f64,
-    pub n_err: f64,
+    /// The sign of the triangle's orientation in its projection (`orient2` of its corners along
+    /// `axis`, never zero): the side of each edge line that the interior lies on.
+    pub ccw: i8,
 }
 
 impl TriGeom {
-    pub fn new(v: [u32; 3], e: [u32; 3], p: [DVec3; 3], axis: usize) -> TriGeom {
-        let flat = (0..3)
-            .find(|&k| p[0][k] == p[1][k] && p[1][k] == p[2][k])
-            .map(|k| (k, crate::predicates::orient2(p[0], p[1], p[2], k)));
+    /// The triangle's geometry; `ccw` is zero when its corners are exactly collinear (no
+    /// projection keeps it non-degenerate), which validation rejects. The axis of the largest
+    /// floating-point normal component is tried first; only exact signs decide.
+    pub fn new(v: [u32; 3], e: [u32; 3], p: [DVec3; 3]) -> TriGeom {
         let (d1, d2) = (p[1] - p[0], p[2] - p[0]);
         let n = d1.cross(d2);
-        // Each component is a difference of two products of rounded differences: its error is
-        // at most a few ulps of |d1| |d2|, bounded generously.
-        let n_err = 1e-15 * d1.abs().max_element() * d2.abs().max_element();
-        TriGeom { v, e, p, axis, flat, n, n_len: n.length(), n_err }
+        let m = n.abs();
+        let first = if m.x >= m.y && m.x >= m.z {
+            0
+        } else if m.y >= m.z {
+            1
+        } else {
+            2
+        };
+        let (axis, ccw) = [first, (first + 1) % 3, (first + 2) % 3]
+            .into_iter()
+            .map(|axis| (axis, crate::predicates::orient2(p[0], p[1], p[2], axis)))
+            .find(|&(_, s)| s != 0)
+            .unwrap_or((first, 0));
+        // A triangle in the plane x_k = c has a rounded normal along e_k exactly (the other two
+        // components are products with exact zeros), so its projection axis is k.
+        let flat = (p[0][axis] == p[1][axis] && p[1][axis] == p[2][axis]).then_some((axis as u8, ccw));
+        TriGeom { v, e, p, axis, flat, n, ccw }
+    }
+
+    /// A bound on the rounding error of each component of `n`: each is a difference of two
+    /// products of rounded differences, off by at most a few ulps of |d1| |d2|, bounded generously.
+    pub fn n_err(&self) -> f64 {
+        1e-15 * (self.p[1] - self.p[0]).abs().max_element() * (self.p[2] - self.p[0]).abs().max_element()
     }
 
     /// The sign of `predicates::orient3(p[0], p[1], p[2], q)` (positive below the plane), snapped
@@ -52,7 +71,7 @@ impl TriGeom {
         use crate::predicates::{orient3_value, sign, snapped_sign};
         match self.flat {
             Some((k, s)) => {
-                let d = q[k] - self.p[0][k];
+                let d = q[k as usize] - self.p[0][k as usize];
                 if d.abs() <= tol {
                     0
                 } else {
@@ -62,8 +81,9 @@ impl TriGeom {
             None => {
                 let w = q - self.p[0];
                 let fast = -self.n.dot(w);
-                let err = (self.n_err + 1e-15 * self.n.abs().max_element()) * w.abs().element_sum();
-                snapped_sign(fast, err, tol * self.n_len, || orient3_value(self.p[0], self.p[1], self.p[2], q))
+                let thr = tol * self.n.length();
+                let err = (self.n_err() + 1e-15 * self.n.abs().max_element()) * w.abs().element_sum();
+                snapped_sign(fast, err, thr, || orient3_value(self.p[0], self.p[1], self.p[2], q))
             }
         }
     }
@@ -123,18 +143,7 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
             return Err(invalid(format!("triangle {i} repeats a vertex")));
         }
     }
-    let mut sides: Vec<(u64, u32)> = mesh
-        .triangles
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(t, tri)| {
-            (0..3).map(move |k| {
-                let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                (((a.min(b) as u64) << 32) | a.max(b) as u64, (t * 3 + k) as u32)
-            })
-        })
-        .collect();
-    sort_sides(&mut sides, mesh.positions.len());
+    let sides = sorted_sides(&mesh.triangles, mesh.positions.len());
     // The same checks as `aneumesh_core::check_closed_oriented`, on the sorted sides (which the
     // topology needs anyway) rather than a hash map: every undirected edge used exactly twice,
     // in opposite directions.
@@ -206,18 +215,15 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
             }
         }
     }
-    let tris: Vec<Option<TriGeom>> = mesh
+    let tris: Vec<TriGeom> = mesh
         .triangles
         .par_iter()
         .zip(tri_edges.par_iter())
-        .map(|(t, e)| {
-            let p = t.map(|v| mesh.positions[v as usize]);
-            projection_axis(p[0], p[1], p[2]).map(|axis| TriGeom::new(*t, *e, p, axis))
-        })
+        .map(|(t, e)| TriGeom::new(*t, *e, t.map(|v| mesh.positions[v as usize])))
         .collect();
     // The closedness check compares a floating-point area with zero; exactly collinear corners
     // can still give a rounded cross product that is not zero, so the exact test is repeated.
-    if let Some(t) = tris.iter().position(|t| t.is_none()) {
+    if let Some(t) = tris.iter().position(|t| t.ccw == 0) {
         return Err(CsgError::Invalid {
             input: which,
             problem: format!(
@@ -225,35 +231,42 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
             ),
         });
     }
-    let tris: Vec<TriGeom> = tris.into_iter().map(Option::unwrap).collect();
     // Outward: positive enclosed volume (summed about the first vertex; only the sign matters,
-    // and a closed surface's volume does not depend on the reference point).
+    // and a closed surface's volume does not depend on the reference point). The triple product
+    // (p0 - o) . ((p1 - o) x (p2 - o)) equals (p0 - o) . n.
     let o = mesh.positions[mesh.triangles[0][0] as usize];
-    let volume: f64 = tris.par_iter().map(|t| (t.p[0] - o).dot((t.p[1] - o).cross(t.p[2] - o))).sum::<f64>() / 6.0;
+    let volume: f64 = tris.par_iter().map(|t| (t.p[0] - o).dot(t.n)).sum::<f64>() / 6.0;
     if !(volume > 0.0) {
         return Err(invalid(format!("enclosed volume {volume} is not positive: normals point inwards")));
     }
-    let boxes = tris.iter().map(|t| Aabb::of(&t.p)).collect();
+    let boxes = tris.par_iter().map(|t| Aabb::of(&t.p)).collect();
     Ok(Prepared { mesh, tris, edges, edge_uses, boxes })
 }
 
-/// Sorts (edge key, side) pairs by key, then side: a counting sort on the lower vertex id (the
-/// key's high half) followed by sorting each vertex's handful of entries, several times faster
-/// than a comparison sort of the whole list and with the same result.
-fn sort_sides(sides: &mut Vec<(u64, u32)>, n_vertices: usize) {
+/// The sides (edge key, side index `3 t + k`) of all triangles, sorted by key, then side: the
+/// key is (lower vertex id, higher vertex id) packed in a u64. A counting sort on the lower id
+/// (the key's high half), scattering straight from the triangles, followed by sorting each
+/// vertex's handful of entries: several times faster than a comparison sort of the whole list,
+/// with the same result.
+fn sorted_sides(triangles: &[[u32; 3]], n_vertices: usize) -> Vec<(u64, u32)> {
     let mut start = vec![0u32; n_vertices + 1];
-    for &(k, _) in sides.iter() {
-        start[(k >> 32) as usize + 1] += 1;
+    for t in triangles {
+        for k in 0..3 {
+            start[t[k].min(t[(k + 1) % 3]) as usize + 1] += 1;
+        }
     }
     for v in 0..n_vertices {
         start[v + 1] += start[v];
     }
     let mut fill = start.clone();
-    let mut out = vec![(0u64, 0u32); sides.len()];
-    for &(k, s) in sides.iter() {
-        let slot = &mut fill[(k >> 32) as usize];
-        out[*slot as usize] = (k, s);
-        *slot += 1;
+    let mut out = vec![(0u64, 0u32); triangles.len() * 3];
+    for (i, t) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let slot = &mut fill[a.min(b) as usize];
+            out[*slot as usize] = (((a.min(b) as u64) << 32) | a.max(b) as u64, (i * 3 + k) as u32);
+            *slot += 1;
+        }
     }
     for v in 0..n_vertices {
         let bucket = &mut out[start[v] as usize..start[v + 1] as usize];
@@ -261,5 +274,5 @@ fn sort_sides(sides: &mut Vec<(u64, u32)>, n_vertices: usize) {
             bucket.sort_unstable();
         }
     }
-    *sides = out;
+    out
 }
