@@ -19,10 +19,19 @@ pub struct Tolerances {
     /// fraction of the centerline length; a smaller gap at the start is filled with the first
     /// row's area (with a warning). AneuPy's own sample lumen profile starts 0.37% in.
     pub coverage: f64,
+    /// Mesh booleans (the `csg` crate), relative to the inputs' size (their largest absolute
+    /// coordinate), so it is dimensionless: a vertex of one input this close to a plane, an edge
+    /// line or a vertex of the other is treated as lying on it, and constructed intersection
+    /// points that round this close to another point of the same triangle are merged. Faces
+    /// that coincide but were rotated or translated separately from their exact positions are
+    /// then coincident for the boolean, as exactly coplanar ones are. 1e-12 is about 4500 ulps
+    /// of a coordinate, far above the few ulps a rigid motion or a construction moves a point,
+    /// and for models of order 100 mm it is 1e-10 mm, far below any feature worth keeping.
+    pub boolean_snap: f64,
 }
 
 impl Default for Tolerances {
     fn default() -> Self {
-        Tolerances { zero_thickness: 1e-9, fold_margin: 1e-6, coverage: 0.02 }
+        Tolerances { zero_thickness: 1e-9, fold_margin: 1e-6, coverage: 0.02, boolean_snap: 1e-12 }
     }
 }

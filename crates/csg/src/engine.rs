@@ -299,14 +299,14 @@ fn make_works(p: &Prepared, pool: &Pool, pairs: &[PairOut], is_a: bool) -> (Vec<
 }
 
 /// Step 4b: points that the retriangulation of some triangle would see closer together than
-/// [`MERGE_DISTANCE`] (relative to the inputs' size), at least one of them constructed, are
+/// [`merge_distance`] (relative to the inputs' size), at least one of them constructed, are
 /// merged, as exactly coincident ones already were (see `build_pool`). Rounding a constructed
 /// point moves it by a few ulps; two points that close in one triangle (an edge of B passing a
 /// rounding error away from a vertex of A) could otherwise end up in the wrong order in the
 /// triangle's 2D projection. Returns whether anything was merged.
 fn merge_close_points(pool: &mut Pool, works: &[&(u32, Work)], scale: f64) -> bool {
     let first_new = (pool.na + pool.nb) as usize;
-    let limit = MERGE_DISTANCE * scale;
+    let limit = merge_distance() * scale;
     let mut pairs: Vec<(u32, u32)> = works
         .par_iter()
         .flat_map_iter(|(_, w)| {
@@ -354,14 +354,14 @@ fn merge_close_points(pool: &mut Pool, works: &[&(u32, Work)], scale: f64) -> bo
     true
 }
 
-/// The crate's one tolerance, relative to the inputs' size (the largest absolute coordinate).
-/// It is the snap distance of the narrow phase (a vertex this close to a plane, an edge line or
-/// a vertex of the other input lies on it; see `narrow::pair`), and rounded constructed points
-/// closer than this are merged (see `merge_close_points`). 1e-12 is about 4500 ulps of a
-/// coordinate, far above the few ulps by which a rigid motion or a construction moves a point,
-/// and for models in millimetres of order 100 mm it is 1e-10 mm, far below any feature worth
-/// keeping.
-pub const MERGE_DISTANCE: f64 = 1e-12;
+/// The crate's one tolerance, relative to the inputs' size (the largest absolute coordinate):
+/// `aneumesh_core::Tolerances::boolean_snap`, documented there with the pipeline's other
+/// tolerances. It is the snap distance of the narrow phase (a vertex this close to a plane, an
+/// edge line or a vertex of the other input lies on it; see `narrow::pair`), and rounded
+/// constructed points closer than this are merged (see `merge_close_points`).
+pub fn merge_distance() -> f64 {
+    aneumesh_core::Tolerances::default().boolean_snap
+}
 
 /// Step 4c: retriangulates every triangle that has points on it, in parallel, with results in
 /// triangle order, and lists the candidate output triangles (nodes).
@@ -633,7 +633,7 @@ pub fn run(a: &Prepared, b: &Prepared, op: Op) -> Result<Boolean, CsgError> {
         .filter_map(|p| p.mesh.bounds())
         .map(|(lo, hi)| lo.abs().max(hi.abs()).max_element())
         .fold(f64::MIN_POSITIVE, f64::max);
-    let pairs = all_pairs(a, b, MERGE_DISTANCE * scale);
+    let pairs = all_pairs(a, b, merge_distance() * scale);
     let pool = build_pool(a, b, &pairs);
     // Step 4.
     let mut pool = pool;

@@ -10,7 +10,7 @@
 //!    each triangle of A; candidates are sorted so nothing downstream depends on threads.
 //! 3. **Narrow phase** ([`narrow`]): each candidate pair is decided with orientation predicates
 //!    that are exact (the `robust` crate, [`predicates`]) except within the snap distance
-//!    ([`MERGE_DISTANCE`] times the inputs' size), where they are zero: a vertex within it of a
+//!    ([`merge_distance`], that is `aneumesh_core::Tolerances::boolean_snap`, times the inputs' size), where they are zero: a vertex within it of a
 //!    plane, an edge line or a vertex of the other input lies on it, and two triangles whose
 //!    corners all lie on each other's planes are coplanar. Faces that coincide only up to
 //!    rounding (copies rotated or translated together) thus coincide for every decision, as
@@ -39,7 +39,7 @@
 //!
 //! Every decision is an exact sign (snapped to zero within the snap distance) or a comparison of
 //! names. The one inexact step is rounding constructed points to f64 (a few ulps); the crate's
-//! one tolerance, [`MERGE_DISTANCE`], is the snap distance above and also merges a constructed
+//! one tolerance, [`merge_distance`], is the snap distance above and also merges a constructed
 //! point that rounds that close to another point of the same triangle (exactly coincident ones
 //! are merged too), so the 2D retriangulation never sees two points in the wrong order. If rounding still defeats the retriangulation, or the final check of the
 //! triangles near the intersection curves fails, the boolean reports [`CsgError::Robustness`]
@@ -55,7 +55,7 @@ pub mod prepare;
 pub mod retri;
 pub mod shapes;
 
-pub use engine::MERGE_DISTANCE;
+pub use engine::merge_distance;
 
 use aneumesh_core::TriMesh;
 use glam::DVec3;

@@ -225,7 +225,7 @@ fn edges_cross(p1: DVec3, p2: DVec3, q1: DVec3, q2: DVec3, axis_p: usize, axis_q
 }
 
 /// One candidate pair. Every sign is exact except that it is zero when the point concerned lies
-/// within `tol` (the snap distance, `MERGE_DISTANCE` times the inputs' size) of the plane, line
+/// within `tol` (the snap distance, `Tolerances::boolean_snap` times the inputs' size) of the plane, line
 /// or point it is compared with. That is what makes faces which coincide only up to rounding
 /// (copies rotated or translated together) coincide for the boolean: a vertex of one input that
 /// rounding put 1e-16 off a face of the other is on it, two faces whose corners are all on each

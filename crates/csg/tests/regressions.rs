@@ -52,7 +52,7 @@ fn regression_crossing_rounds_onto_a_vertex() {
 
 /// The same with 24 sides: the crossing rounded to one ulp beside the vertex, on the far side
 /// of the triangle's edge, so the boundary chain crossed itself in 2D. Fixed by merging
-/// constructed points within `MERGE_DISTANCE` of another point of the same triangle.
+/// constructed points within `csg::merge_distance()` of another point of the same triangle.
 #[test]
 fn regression_crossing_one_ulp_beside_a_vertex() {
     let outer = tube(24, 2, 10.0, 0.0, 30.0, 1);
