@@ -51,20 +51,6 @@ pub fn orient2(a: DVec3, b: DVec3, c: DVec3, axis: usize) -> i8 {
     sign(orient2_value(a, b, c, axis))
 }
 
-/// An axis whose projection keeps triangle `a b c` non-degenerate (`None` for zero area). The
-/// axis of the largest floating-point normal component is tried first; only exact signs decide.
-pub fn projection_axis(a: DVec3, b: DVec3, c: DVec3) -> Option<usize> {
-    let n = (b - a).cross(c - a).abs();
-    let first = if n.x >= n.y && n.x >= n.z {
-        0
-    } else if n.y >= n.z {
-        1
-    } else {
-        2
-    };
-    [first, (first + 1) % 3, (first + 2) % 3].into_iter().find(|&axis| orient2(a, b, c, axis) != 0)
-}
-
 /// The sign of `orient3`-like determinant whose true value is within `err` of `fast`, snapped to
 /// zero when the true value is at most `thr` in magnitude. `exact` computes the value exactly in
 /// sign (the `robust` adaptive predicate) and is called only when the interval `fast +- err`
