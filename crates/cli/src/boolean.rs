@@ -70,13 +70,7 @@ pub fn run(cmd: &Command) -> Result<(), Failure> {
         Command::Cut(a) => &a.output,
         _ => unreachable!("only boolean and cut reach here"),
     };
-    if out_args.threads == Some(0) {
-        return Err(Failure::Input("threads = 0: give at least 1 thread".into()));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(out_args.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Failure::Geometry(format!("cannot start {:?} worker threads: {e}", out_args.threads)))?;
+    let pool = crate::thread_pool(out_args.threads)?;
     pool.install(|| run_in_pool(cmd, out_args))
 }
 

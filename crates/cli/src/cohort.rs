@@ -234,13 +234,7 @@ pub fn run(a: &CohortArgs) -> Result<(), Failure> {
         Some(s) => aneumesh_cohort::shard_cases(&all, s),
         None => all.clone(),
     };
-    if a.threads == Some(0) {
-        return Err(Failure::Input("threads = 0: give at least 1 thread".into()));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Failure::Geometry(format!("cannot start worker threads: {e}")))?;
+    let pool = crate::thread_pool(a.threads)?;
     let preview = a.preview || spec.outputs.preview;
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(selected.len() as u64);

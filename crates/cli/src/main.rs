@@ -71,6 +71,18 @@ fn interp(a: InterpArg) -> Interp {
     }
 }
 
+/// A local pool of `threads` workers (rayon's default, one per core, when not given) rather than
+/// the global one, so the thread count is exactly what was asked for.
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, Failure> {
+    if threads == Some(0) {
+        return Err(Failure::Input("threads = 0: give at least 1 thread".into()));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Failure::Geometry(format!("cannot start {threads:?} worker threads: {e}")))
+}
+
 fn run(cli: Cli) -> Result<(), Failure> {
     let t0 = Instant::now();
     let tol = Tolerances::default();
@@ -100,15 +112,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
     let mut case = case;
     apply_extensions(&mut case, common)?;
     let t_loft = t0.elapsed();
-    if common.threads == Some(0) {
-        return Err(Failure::Input("threads = 0: give at least 1 thread".into()));
-    }
-    // A local pool (0 = rayon's default, one per core) rather than the global one, so the
-    // thread count is exactly what was asked for.
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(common.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Failure::Geometry(format!("cannot start {:?} worker threads: {e}", common.threads)))?;
+    let pool = thread_pool(common.threads)?;
     let produced = pool.install(|| produce(&case, common, &tol, t0, t_loft))?;
     produced
         .out

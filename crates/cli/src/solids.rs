@@ -616,13 +616,7 @@ pub fn run(input: &SolidsInput, common: &Common, tol: &Tolerances) -> Result<(),
         .zip(&fields)
         .map(|((_, text), field)| parse_expr(text, &names, field))
         .collect::<Result<Vec<_>, _>>()?;
-    if common.threads == Some(0) {
-        return Err(Failure::Input("threads = 0: give at least 1 thread".into()));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(common.threads.unwrap_or(0))
-        .build()
-        .map_err(|e| Failure::Geometry(format!("cannot start {:?} worker threads: {e}", common.threads)))?;
+    let pool = crate::thread_pool(common.threads)?;
     let res = resolution(common);
     let out = pool.install(|| build(input, common, &res, tol, &names, &regions, &fields, &exprs, t0))?;
     out.commit(&common.out).map_err(|e| Failure::Geometry(format!("writing {}: {e}", common.out.display())))?;

@@ -381,7 +381,7 @@ fn patient_crescent_keeps_the_measured_lumen_area() {
 
 /// The aortic arch of curved.rs (a half circle of 30 mm radius of curvature) with elliptic
 /// sections whose long axis (10 mm) lies along the binormal, out of the bend's plane.
-fn elliptic_arch(rotation: f64, a: f64) -> Result<Model, SweepError> {
+fn elliptic_arch(rotation: f64, a: f64) -> Result<(Loft, Model), SweepError> {
     let pts: Vec<DVec3> = (0..=24)
         .map(|i| {
             let t = PI * i as f64 / 24.0;
@@ -402,14 +402,15 @@ fn elliptic_arch(rotation: f64, a: f64) -> Result<Model, SweepError> {
         .collect();
     let (loft, stack) =
         cases::sections(&input, &[Region::Lumen, Region::Wall], FrameMode::RotationMinimising, Interp::Pchip)?;
-    build_model(&loft, &stack, &Resolution { max_aspect: Some(3.0), ..Default::default() }, &tol())
+    let model = build_model(&loft, &stack, &Resolution { max_aspect: Some(3.0), ..Default::default() }, &tol())?;
+    Ok((loft, model))
 }
 
 #[test]
 fn elliptic_arch_matches_pappus_and_meshes() {
     // Along the binormal (rotation 90 degrees from the frame normal, which is in the bend's
     // plane): the section reaches only 7 + 1 mm towards the centre of curvature.
-    let m = elliptic_arch(0.5 * PI, 10.0).unwrap();
+    let (loft, m) = elliptic_arch(0.5 * PI, 10.0).unwrap();
     check_surfaces(&m, 1e-3);
     // Pappus: the section's centroid is on the centerline, so the solid inside the lumen wall
     // has volume pi a b times the centerline's length (30 pi).
@@ -418,29 +419,7 @@ fn elliptic_arch_matches_pappus_and_meshes() {
     assert!((m.regions[0].loft_volume - pappus).abs() < 1e-6 * pappus, "{}", m.regions[0].loft_volume);
     let (lumen, _) = m.region_mesh(0);
     assert!((lumen.signed_volume() - pappus).abs() < 1e-3 * pappus);
-    let loft_for_mesh = {
-        // mesh_volume needs the loft; rebuild it the same way.
-        let pts: Vec<DVec3> = (0..=24)
-            .map(|i| {
-                let t = PI * i as f64 / 24.0;
-                DVec3::new(30.0 * (1.0 - t.cos()), 0.0, 30.0 * t.sin())
-            })
-            .collect();
-        let e = Shape::Ellipse { a: 10.0, b: 7.0, rotation: 0.5 * PI };
-        let input: Vec<SectionInput> = pts
-            .into_iter()
-            .enumerate()
-            .map(|(i, origin)| SectionInput {
-                name: format!("arch{i:02}"),
-                origin,
-                normal: None,
-                center: DVec2::ZERO,
-                shapes: vec![e.clone(), offset(&e, 1.0)],
-            })
-            .collect();
-        cases::sections(&input, &[Region::Lumen, Region::Wall], FrameMode::RotationMinimising, Interp::Pchip).unwrap().0
-    };
-    let v = mesh_volume(&loft_for_mesh, &m, &VolumeOptions::default()).unwrap();
+    let v = mesh_volume(&loft, &m, &VolumeOptions::default()).unwrap();
     check_tets(&m, &v);
 }
 
@@ -451,8 +430,8 @@ fn the_fold_check_sees_which_way_an_ellipse_points() {
     // only 8 mm when it points out of the plane.
     match elliptic_arch(0.0, 29.0) {
         Err(SweepError::Geometry(msg)) => assert!(msg.contains("fold"), "{msg}"),
-        other => panic!("expected the fold error, got {:?}", other.map(|m| m.segments)),
+        other => panic!("expected the fold error, got {:?}", other.map(|m| m.1.segments)),
     }
-    let m = elliptic_arch(0.5 * PI, 29.0).unwrap();
+    let (_, m) = elliptic_arch(0.5 * PI, 29.0).unwrap();
     check_surfaces(&m, 2e-3);
 }
