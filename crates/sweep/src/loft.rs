@@ -188,13 +188,6 @@ impl Loft {
         DVec2::new(self.center_u.eval(s), self.center_v.eval(s))
     }
 
-    /// Thickness of the gap between boundary j and j + 1. The C2 option may ring below zero
-    /// next to a zero-thickness run; a negative thickness would make layers cross, so it is
-    /// clamped to zero (and reported by `clamped_thickness`).
-    pub fn thickness(&self, s: f64, j: usize) -> f64 {
-        self.thickness[j].eval(s).max(0.0)
-    }
-
     /// Whether every section is a circle (one angle describes the loft).
     pub fn is_round(&self) -> bool {
         self.round
@@ -298,8 +291,9 @@ fn interpolants_at(stations: &[Station], interp: Interp, theta: f64) -> (Hermite
     (outer, thickness)
 }
 
-/// Boundary radii from the outer radius inwards, thicknesses clamped at zero (see
-/// `Loft::thickness`).
+/// Boundary radii from the outer radius inwards. The C2 option may ring below zero next to a
+/// zero-thickness run; a negative thickness would make layers cross, so it is clamped to zero
+/// (and reported by `Loft::clamped_thickness`).
 fn stack_radii(outer: &Hermite, thickness: &[Hermite], s: f64) -> Vec<f64> {
     let nb = thickness.len() + 1;
     let mut r = vec![0.0; nb];
