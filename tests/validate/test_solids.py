@@ -136,3 +136,53 @@ def test_volume_mesh_is_refused_with_the_reason(tmp_path):
     proc = run(["sections", "--config", MAKECUT, "--volume", "tet4", "--out", out])
     assert proc.returncode == 2 and "volume = tet4" in proc.stderr and "booleans" in proc.stderr
     assert not out.exists()
+
+
+def layered_twin(tmp_path):
+    """The sample's two solids as the one two-boundary loft of the same stations."""
+    spec = json.loads(MAKECUT.read_text())
+    outer, lumen = spec["solids"]["outer"], spec["solids"]["lumen"]
+    stations = [{"name": o["name"], "origin": o["origin"], "radii": [l["radii"][0], o["radii"][0]]}
+                for o, l in zip(outer, lumen)]
+    cfg = tmp_path / "layered.json"
+    cfg.write_text(json.dumps({"stations": stations}))
+    return cfg
+
+
+def face_stats(surface, face_id):
+    """Triangle count, area and minimum quality (4 sqrt(3) area / sum of squared edges) of
+    the triangles of one face."""
+    p = surface.points[surface.tris[surface.cell_data["ModelFaceID"] == face_id]]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    sq = sum(np.sum((p[:, (k + 1) % 3] - p[:, k]) ** 2, axis=1) for k in range(3))
+    return len(p), area.sum(), (4 * np.sqrt(3) * area / sq).min()
+
+
+def test_caps_are_well_shaped_like_the_layered_build(makecut, tmp_path):
+    """Coplanar end caps: the booleans' rim splits are removed and the caps re-triangulated, so
+    each cap has about the layered build's triangle count (within a factor of 2), its area, and
+    no triangle of quality 0.3 or less (before: 17,998 triangles per lumen cap, down to 3e-4);
+    the lumen wall is the layered build's triangle count again, still shared exactly."""
+    layered = run_ok(["sections", "--config", layered_twin(tmp_path)], tmp_path / "out")
+    for r, rid in (("lumen", 1), ("wall", 6)):
+        got, want = makecut.vtp(r), layered.vtp(r)
+        for face in sorted(caps(rid)):
+            n, area, q = face_stats(got, face)
+            n0, area0, _ = face_stats(want, face)
+            assert n0 <= 2 * n and n <= 2 * n0, (r, face, n, n0)
+            assert q > 0.3, (r, face, q)
+            assert rel(area, area0) < 1e-12, (r, face, area, area0)
+        assert face_stats(got, LUMEN_WALL)[0] == face_stats(want, LUMEN_WALL)[0], r
+        assert makecut.region(r)["rim_splits_removed"] > 0, r
+        assert all(c["retriangulated"] for c in makecut.region(r)["caps"]), r
+    assert all(f["conforming"] for f in makecut.report["interfaces"])
+
+
+def test_same_bytes_on_one_and_two_threads(tmp_path):
+    outs = [tmp_path / f"t{n}" for n in (1, 2)]
+    for n, out in zip((1, 2), outs):
+        run_ok(["sections", "--config", MAKECUT, "--threads", str(n)], out)
+    for name in ("lumen", "wall"):
+        for ext in ("stl", "obj", "vtk", "vtp"):
+            f = f"{name}.{ext}"
+            assert (outs[0] / f).read_bytes() == (outs[1] / f).read_bytes(), f

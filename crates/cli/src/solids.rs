@@ -18,19 +18,27 @@
 //!    only if that leaves its volume unchanged.
 //! 4. Evaluate the regions (each distinct subexpression once), refuse empty ones, check each
 //!    result closed and oriented.
-//! 5. Tag every triangle from its source and its neighbour region (`tag_regions`), check the
-//!    interfaces for exact twins, and write the surfaces and report.json.
+//! 5. Remove the vertices the booleans added on straight rims (`remove_rim_splits`): where caps
+//!    are coplanar, a boolean splits the lumen's rim wherever the other solid's cap edges cross
+//!    it, and the cap cannot be well shaped while its boundary keeps those splits.
+//! 6. Tag every triangle from its source and its neighbour region (`tag_regions`), and check the
+//!    interfaces for exact twins.
+//! 7. Re-triangulate every planar cap patch inside its boundary (`retriangulate_caps`), checking
+//!    after steps 5 and 7 that every region stays closed, oriented and free of
+//!    self-intersections with its volume and cap area (`check_rewrite`), and write the surfaces
+//!    and report.json.
 
 use crate::args::{Common, Format, VolumeArg};
 use crate::{add_surface, resolution, Failure};
+use aneumesh_core::intersect::find_self_intersections;
 use aneumesh_core::{check_closed_oriented, FaceTag, Region, Tolerances, TriMesh};
 use aneumesh_io::{OutputSet, Surface};
 use centerline::FrameMode;
 use csg::{CsgError, Op};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use serde_json::{json, Value};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::time::Instant;
 use sweep::cases::SectionInput;
 use sweep::{Interp, Resolution};
@@ -403,7 +411,7 @@ struct Interface {
     unmatched: usize,
 }
 
-/// Step 5: the face tag of every triangle of every region, from provenance.
+/// Step 6: the face tag of every triangle of every region, from provenance.
 ///
 /// A piece of source triangle g lies on g's solid S. It keeps S's outward orientation when the
 /// region lies inside S there (S bounds it from outside), and is reversed when S was subtracted
@@ -534,6 +542,571 @@ fn tag_regions(
     Ok((interfaces, warnings))
 }
 
+/// A cap patch's vertices must lie within this fraction of its size (the largest of its extent
+/// and its distance from the origin) of their fitted plane, or the patch is left as it is: the
+/// sweep's and the booleans' cap points are in their plane to round-off (about 1e-16 of that
+/// size), so 1e-10 separates planar caps from anything bent by a wide margin.
+const CAP_PLANE_FIT: f64 = 1e-10;
+
+/// Two consecutive boundary edges of a cap whose directions differ by less than this angle
+/// (radians) are one side of the polygon split by a boolean, not two sides: the sweep's rings
+/// turn by 2 pi / segments (0.06 at 112 segments) at every vertex, a split point by round-off.
+const CAP_SPLIT_ANGLE: f64 = 1e-9;
+
+/// The quality of a triangle: 4 sqrt(3) area / sum of squared edge lengths, 1 for equilateral,
+/// 0 for degenerate.
+fn triangle_quality(p: [DVec3; 3]) -> f64 {
+    let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
+    let sq = (p[1] - p[0]).length_squared() + (p[2] - p[1]).length_squared() + (p[0] - p[2]).length_squared();
+    4.0 * 3f64.sqrt() * area / sq
+}
+
+/// What step 7 did to one cap patch, for the report.
+struct CapPatch {
+    tag: FaceTag,
+    /// The solid caps the patch's triangles are pieces of (solid name, "inlet" / "outlet").
+    sources: BTreeSet<(String, &'static str)>,
+    before: (usize, f64, f64),
+    after: (usize, f64, f64),
+    /// Why the patch was left as it is, if it was.
+    kept: Option<&'static str>,
+}
+
+impl CapPatch {
+    fn json(&self) -> Value {
+        let stats = |(n, area, q): (usize, f64, f64)| json!({"triangles": n, "area": area, "min_quality": q});
+        json!({
+            "face": self.tag.name(),
+            "id": self.tag.id(),
+            "sources": self.sources.iter().map(|(s, c)| json!({"solid": s, "cap": c})).collect::<Vec<_>>(),
+            "retriangulated": self.kept.is_none(),
+            "kept_because": self.kept,
+            "before": stats(self.before),
+            "after": stats(self.after),
+        })
+    }
+}
+
+/// Step 7: re-triangulates every planar cap patch (an edge-connected set of triangles carrying
+/// one inlet or outlet tag) of a region. Where solids share coplanar end caps the booleans cut
+/// each cap by the other's triangles and retriangulate the pieces, which leaves thousands of
+/// slivers; a cap is planar, so the patch can be triangulated afresh inside its boundary.
+///
+/// The boundary loops (the patch's edges used by one patch triangle) are kept vertex for vertex
+/// and edge for edge: the tube and the neighbouring region's cap share them, so conformity is
+/// untouched. Interior vertices that nothing outside the patch uses are dropped; the region
+/// inside the loops is triangulated in the plane's own 2D frame by `sweep::caps::
+/// triangulate_region` (constrained Delaunay, faces selected by topology, a lattice spaced like
+/// the polygon's sides plus graded refinement toward short split edges), and new points are
+/// mapped back as origin + u e1 + v e2, so they lie in the plane to round-off (exactly, for a
+/// plane normal to an axis). The new triangles keep the patch's tag and its outward side; their
+/// provenance is the patch's, which the report names (`caps`: the solid caps the patch's pieces
+/// came from), since no single source triangle holds one of them.
+///
+/// `sources` is each triangle's source id (the face ids before tagging). A patch that is not
+/// planar, is not a manifold disk or annulus of its own (an edge used twice in one direction),
+/// or whose triangulation fails a check (a triangle facing the wrong way, a changed area) is
+/// left as it is, and the report says why.
+fn retriangulate_caps(m: &mut TriMesh, sources: &[u32], solids: &[Solid]) -> Vec<CapPatch> {
+    let is_cap = |f: u32| matches!(FaceTag::from_id(f), Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)));
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    let mut uses = vec![0usize; m.positions.len()];
+    for (t, tri) in m.triangles.iter().enumerate() {
+        for &v in tri {
+            uses[v as usize] += 1;
+        }
+        if is_cap(m.face_ids[t]) {
+            for k in 0..3 {
+                by_edge.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push(t);
+            }
+        }
+    }
+    // Patches: edge-connected triangles of one tag, found in triangle order.
+    let mut patch_of = vec![usize::MAX; m.triangles.len()];
+    let mut patches: Vec<Vec<usize>> = Vec::new();
+    for seed in 0..m.triangles.len() {
+        if patch_of[seed] != usize::MAX || !is_cap(m.face_ids[seed]) {
+            continue;
+        }
+        let id = patches.len();
+        patch_of[seed] = id;
+        let mut members = vec![seed];
+        let mut next = 0;
+        while next < members.len() {
+            let t = members[next];
+            next += 1;
+            let tri = m.triangles[t];
+            for k in 0..3 {
+                for &u in &by_edge[&key(tri[k], tri[(k + 1) % 3])] {
+                    if patch_of[u] == usize::MAX && m.face_ids[u] == m.face_ids[seed] {
+                        patch_of[u] = id;
+                        members.push(u);
+                    }
+                }
+            }
+        }
+        members.sort_unstable();
+        patches.push(members);
+    }
+    let mut reports = Vec::new();
+    let mut replaced = vec![false; m.triangles.len()];
+    let mut new_triangles: Vec<([u32; 3], u32)> = Vec::new();
+    for tris in &patches {
+        let tag = FaceTag::from_id(m.face_ids[tris[0]]).expect("a cap tag");
+        let pos = |v: u32| m.positions[v as usize];
+        let corners = |t: &[u32; 3]| t.map(pos);
+        let stats = |list: &mut dyn Iterator<Item = [DVec3; 3]>| {
+            list.fold((0, 0.0, f64::INFINITY), |(n, a, q), p| {
+                (n + 1, a + 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length(), f64::min(q, triangle_quality(p)))
+            })
+        };
+        let before = stats(&mut tris.iter().map(|&t| corners(&m.triangles[t])));
+        let mut sources_of = BTreeSet::new();
+        for &t in tris {
+            let g = sources[t];
+            let s = solids.partition_point(|s| s.first <= g) - 1;
+            let cap = match solids[s].kind[(g - solids[s].first) as usize] {
+                FaceTag::Inlet(_) => "inlet",
+                FaceTag::Outlet(_) => "outlet",
+                _ => "tube",
+            };
+            sources_of.insert((solids[s].name.clone(), cap));
+        }
+        let mut report = CapPatch { tag, sources: sources_of, before, after: before, kept: None };
+        match retriangulate_patch(m, tris, &uses) {
+            Ok((points, triangles)) => {
+                let first = m.positions.len() as u32;
+                let at = |v: u32| if v >= first { points[(v - first) as usize] } else { m.positions[v as usize] };
+                report.after = stats(&mut triangles.iter().map(|t| t.map(at)));
+                for &t in tris {
+                    replaced[t] = true;
+                }
+                m.positions.extend(points);
+                new_triangles.extend(triangles.into_iter().map(|t| (t, tag.id())));
+            }
+            Err(why) => report.kept = Some(why),
+        }
+        reports.push(report);
+    }
+    if new_triangles.is_empty() {
+        return reports;
+    }
+    // The region's other triangles in their order, then the new caps in patch order; vertices
+    // no triangle uses any more (the dropped interior points) go with the renumbering.
+    let mut triangles = Vec::with_capacity(m.triangles.len());
+    let mut face_ids = Vec::with_capacity(m.triangles.len());
+    for (t, tri) in m.triangles.iter().enumerate() {
+        if !replaced[t] {
+            triangles.push(*tri);
+            face_ids.push(m.face_ids[t]);
+        }
+    }
+    for (t, f) in new_triangles {
+        triangles.push(t);
+        face_ids.push(f);
+    }
+    *m = TriMesh::from_pool(&m.positions, &triangles, &face_ids);
+    reports
+}
+
+/// The new points (ids from `m.positions.len()` on) and triangles of one cap patch, or why it
+/// is left as it is.
+fn retriangulate_patch(
+    m: &TriMesh,
+    tris: &[usize],
+    uses: &[usize],
+) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), &'static str> {
+    let mut directed: HashSet<(u32, u32)> = HashSet::new();
+    for &t in tris {
+        let tri = m.triangles[t];
+        for k in 0..3 {
+            if !directed.insert((tri[k], tri[(k + 1) % 3])) {
+                return Err("an edge is used twice in one direction (not a manifold patch)");
+            }
+        }
+    }
+    let boundary: Vec<(u32, u32)> = tris
+        .iter()
+        .flat_map(|&t| {
+            let tri = m.triangles[t];
+            (0..3).map(move |k| (tri[k], tri[(k + 1) % 3]))
+        })
+        .filter(|&(a, b)| !directed.contains(&(b, a)))
+        .collect();
+    let mut in_patch: BTreeMap<u32, usize> = BTreeMap::new();
+    for &t in tris {
+        for v in m.triangles[t] {
+            *in_patch.entry(v).or_insert(0) += 1;
+        }
+    }
+    let on_boundary: BTreeSet<u32> = boundary.iter().flat_map(|&(a, b)| [a, b]).collect();
+    // Kept: the boundary, and interior vertices that a triangle outside the patch also uses.
+    let kept: Vec<u32> =
+        in_patch.iter().filter(|&(v, &n)| on_boundary.contains(v) || uses[*v as usize] > n).map(|(&v, _)| v).collect();
+    let pos = |v: u32| m.positions[v as usize];
+
+    // The plane: Newell's normal (the patch's area vector) through a patch vertex.
+    let area_vector: DVec3 = tris
+        .iter()
+        .map(|&t| {
+            let [a, b, c] = m.triangles[t].map(pos);
+            (b - a).cross(c - a)
+        })
+        .sum();
+    let normal = area_vector.normalize_or_zero();
+    if normal == DVec3::ZERO {
+        return Err("the patch has no area");
+    }
+    let origin = pos(kept[0]);
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for &v in in_patch.keys() {
+        lo = lo.min(pos(v));
+        hi = hi.max(pos(v));
+    }
+    let size = (hi - lo).length().max(lo.abs().max(hi.abs()).max_element());
+    if in_patch.keys().any(|&v| normal.dot(pos(v) - origin).abs() > CAP_PLANE_FIT * size) {
+        return Err("the patch is not planar");
+    }
+    // The 2D frame: e1 from the axis least aligned with the normal, e2 = normal x e1, so that
+    // counter-clockwise in the frame is counter-clockwise seen from outside, and a plane normal to
+    // an axis gets that plane's own axes (then u e1 + v e2 leaves the third coordinate alone).
+    let axis = (0..3).min_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).expect("three axes");
+    let e1 = (DVec3::AXES[axis] - normal * normal[axis]).normalize();
+    let e2 = normal.cross(e1);
+    let local: BTreeMap<u32, usize> = kept.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let points: Vec<DVec2> = kept
+        .iter()
+        .map(|&v| {
+            let d = pos(v) - origin;
+            DVec2::new(d.dot(e1), d.dot(e2))
+        })
+        .collect();
+    let edges: Vec<[usize; 2]> = boundary.iter().map(|&(a, b)| [local[&a], local[&b]]).collect();
+
+    // Spacing: the polygon's sides, not its edges. A boolean splits a boundary edge where another
+    // solid's edges cross it, into pieces far shorter than the tube's edges; counting only the
+    // vertices where the boundary turns gives the tube's own edge length back.
+    let mut next: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut prev: BTreeMap<usize, usize> = BTreeMap::new();
+    for &[a, b] in &edges {
+        next.insert(a, b);
+        prev.insert(b, a);
+    }
+    let length: f64 = edges.iter().map(|&[a, b]| points[a].distance(points[b])).sum();
+    let splits = next
+        .iter()
+        .filter(|&(&v, &w)| {
+            prev.get(&v).is_some_and(|&u| {
+                let (d0, d1) = (points[v] - points[u], points[w] - points[v]);
+                d0.dot(d1) > 0.0 && d0.perp_dot(d1).abs() <= CAP_SPLIT_ANGLE * d0.length() * d1.length()
+            })
+        })
+        .count();
+    let sides = (edges.len() - splits).max(3);
+    let region =
+        sweep::caps::RegionInput { points: &points, ids: &kept, edges: &edges, spacing: length / sides as f64 };
+    let first = m.positions.len() as u32;
+    let out = sweep::caps::triangulate_region(&region, first).ok_or("its boundary cannot be kept in the plane")?;
+    let new: Vec<DVec3> = out.new_points.iter().map(|p| origin + p.x * e1 + p.y * e2).collect();
+    let at = |v: u32| if v >= first { new[(v - first) as usize] } else { pos(v) };
+    // Checks in 3D: every triangle faces the patch's way, and the area is the patch's.
+    let mut area = 0.0;
+    for t in &out.triangles {
+        let [a, b, c] = t.map(at);
+        let n = (b - a).cross(c - a);
+        if n.dot(normal) <= 0.0 {
+            return Err("a new triangle would face the wrong way");
+        }
+        area += 0.5 * n.length();
+    }
+    let area_before: f64 =
+        tris.iter().map(|&t| m.triangles[t].map(pos)).map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length()).sum();
+    if (area - area_before).abs() > 1e-12 * area_before {
+        return Err("the new triangles would not cover the patch exactly");
+    }
+    Ok((new, out.triangles))
+}
+
+/// Exact bits of a point, with -0.0 read as 0.0, so that equal points have equal keys.
+fn point_bits(p: DVec3) -> [u64; 3] {
+    [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()]
+}
+
+/// A step that rewrites triangles (removing rim splits, re-triangulating caps) must keep each
+/// region's volume and each cap's area to this relative tolerance: the rewrite covers the same
+/// polygons, so only the rounding of the points the booleans constructed may differ.
+const SAME_SURFACE: f64 = 1e-12;
+
+/// A triangle of a region being edited: corners and source id (the face id before tagging),
+/// `None` once it has been replaced.
+type LiveTriangle = Option<([u32; 3], u32)>;
+
+/// One region during `remove_rim_splits`: its triangles and, per vertex, the live triangles
+/// around it.
+struct RimWork {
+    tris: Vec<LiveTriangle>,
+    star: Vec<Vec<usize>>,
+}
+
+/// Step 5: removes the vertices the booleans added on straight rims, in every region at once.
+///
+/// Where solids share coplanar end caps, a boolean cuts the lumen's rim (the edge between its
+/// cap and its tube) wherever an edge of the other solid's cap crosses it, and splits the tube
+/// triangle at the rim to match. Such a split vertex P is not needed: its triangles lie in two
+/// planes only, the cap's and its one source tube triangle's, and P lies on the straight rim
+/// edge between its two neighbours along the rim. In each plane the triangles around P form a
+/// fan whose outer chain, closed by the straight edge through P, bounds the same polygon without
+/// P, so the fan is replaced by a triangulation of that chain (`triangulate_chain`). Without this
+/// the cap's boundary keeps the splits (308 edges instead of 112 on the sample, down to 1/170 of
+/// the ring's edge), and no triangulation of the cap that keeps them can avoid slivers.
+///
+/// Vertices are visited in the order of their exact coordinates. A vertex is removed only if it
+/// qualifies in every region that has it, and the triangulation of its tube chain depends only on
+/// the chain's points and the source triangle's plane, so a tube piece on an interface (the lumen
+/// wall, seen from the lumen and from the wall) is replaced by the same triangles on both sides
+/// and the interface stays conforming. Vertices of the input solids are never removed. Returns
+/// the number of vertices removed from each region.
+fn remove_rim_splits(meshes: &mut [TriMesh], solids: &[Solid], tol: &Tolerances) -> Vec<usize> {
+    let input: HashSet<[u64; 3]> =
+        solids.iter().flat_map(|s| s.mesh.positions.iter().map(|&p| point_bits(p))).collect();
+    let size = meshes.iter().flat_map(|m| m.positions.iter()).map(|p| p.abs().max_element()).fold(0.0f64, f64::max);
+    // The narrow phase snaps within this distance; a constructed point that far from the rim's
+    // line is on it.
+    let near = tol.boolean_snap * size.max(1.0);
+    let mut work: Vec<RimWork> = meshes
+        .iter()
+        .map(|m| {
+            let mut star = vec![Vec::new(); m.positions.len()];
+            for (t, tri) in m.triangles.iter().enumerate() {
+                for &v in tri {
+                    star[v as usize].push(t);
+                }
+            }
+            RimWork { tris: m.triangles.iter().zip(&m.face_ids).map(|(&t, &f)| Some((t, f))).collect(), star }
+        })
+        .collect();
+    let mut candidates: BTreeMap<[u64; 3], Vec<(usize, u32)>> = BTreeMap::new();
+    for (r, m) in meshes.iter().enumerate() {
+        for (v, &p) in m.positions.iter().enumerate() {
+            let key = point_bits(p);
+            if !input.contains(&key) {
+                candidates.entry(key).or_default().push((r, v as u32));
+            }
+        }
+    }
+    let mut removed = vec![0; meshes.len()];
+    for copies in candidates.values() {
+        // A point a boolean split into copies in one region (touching solids) is left alone.
+        if (1..copies.len()).any(|k| copies[..k].iter().any(|c| c.0 == copies[k].0)) {
+            continue;
+        }
+        let plans: Option<Vec<Vec<([u32; 3], u32)>>> =
+            copies.iter().map(|&(r, v)| rim_split_plan(&meshes[r], &work[r], v, solids, near)).collect();
+        let Some(plans) = plans else { continue };
+        for (&(r, v), plan) in copies.iter().zip(plans) {
+            let w = &mut work[r];
+            for t in std::mem::take(&mut w.star[v as usize]) {
+                let (tri, _) = w.tris[t].take().expect("a live triangle");
+                for u in tri {
+                    w.star[u as usize].retain(|&s| s != t);
+                }
+            }
+            for (tri, g) in plan {
+                let t = w.tris.len();
+                w.tris.push(Some((tri, g)));
+                for u in tri {
+                    w.star[u as usize].push(t);
+                }
+            }
+            removed[r] += 1;
+        }
+    }
+    for (m, w) in meshes.iter_mut().zip(&work) {
+        let (triangles, face_ids): (Vec<[u32; 3]>, Vec<u32>) = w.tris.iter().flatten().copied().unzip();
+        *m = TriMesh::from_pool(&m.positions, &triangles, &face_ids);
+    }
+    removed
+}
+
+/// The triangles (with source ids) that replace vertex `v`'s fan in one region, or `None` when
+/// `v` is not a split vertex on a straight rim (see `remove_rim_splits`).
+fn rim_split_plan(m: &TriMesh, w: &RimWork, v: u32, solids: &[Solid], near: f64) -> Option<Vec<([u32; 3], u32)>> {
+    let star = &w.star[v as usize];
+    if star.len() < 4 {
+        return None;
+    }
+    let source = |g: u32| {
+        let s = solids.partition_point(|s| s.first <= g) - 1;
+        (s, (g - solids[s].first) as usize)
+    };
+    let is_cap = |g: u32| {
+        let (s, i) = source(g);
+        matches!(solids[s].kind[i], FaceTag::Inlet(_) | FaceTag::Outlet(_))
+    };
+    // The fan around v: the corner after v -> (the corner after that, triangle).
+    let mut next: BTreeMap<u32, (u32, usize)> = BTreeMap::new();
+    let mut tube_source = None;
+    for &t in star {
+        let (tri, g) = w.tris[t].expect("a live triangle");
+        let k = tri.iter().position(|&u| u == v)?;
+        if next.insert(tri[(k + 1) % 3], (tri[(k + 2) % 3], t)).is_some() {
+            return None;
+        }
+        if !is_cap(g) {
+            if tube_source.is_some_and(|s| s != g) {
+                return None;
+            }
+            tube_source = Some(g);
+        }
+    }
+    let tube_source = tube_source?;
+    // One cycle through every triangle of the star (a disk around v).
+    let start = *next.keys().next()?;
+    let mut order = Vec::with_capacity(star.len());
+    let mut at = start;
+    for _ in 0..star.len() {
+        let &(b, t) = next.get(&at)?;
+        order.push((at, b, t));
+        at = b;
+    }
+    if at != start {
+        return None;
+    }
+    let cap_of = |k: usize| is_cap(w.tris[order[k].2].expect("a live triangle").1);
+    let n = order.len();
+    let changes: Vec<usize> = (0..n).filter(|&k| cap_of(k) != cap_of((k + n - 1) % n)).collect();
+    if changes.len() != 2 {
+        return None;
+    }
+    let pos = |u: u32| m.positions[u as usize];
+    let p = pos(v);
+    let mut out = Vec::new();
+    let mut rim = Vec::new();
+    for run in 0..2 {
+        let (from, to) = (changes[run], changes[(run + 1) % 2]);
+        let len = (to + n - from) % n;
+        let tris: Vec<(u32, u32, usize)> = (0..len).map(|j| order[(from + j) % n]).collect();
+        let chain: Vec<u32> = std::iter::once(tris[0].0).chain(tris.iter().map(|x| x.1)).collect();
+        rim.push((chain[0], chain[chain.len() - 1]));
+        let sources: BTreeSet<u32> = tris.iter().map(|x| w.tris[x.2].expect("a live triangle").1).collect();
+        let g = *sources.iter().next().expect("a run has triangles");
+        // The run's plane is its source triangle's: every point of the run must lie on it.
+        let (s, i) = source(g);
+        let [a, b, c] = solids[s].mesh.triangles[i].map(|u| solids[s].mesh.positions[u as usize]);
+        let normal = (b - a).cross(c - a).normalize_or_zero();
+        if normal == DVec3::ZERO || chain.iter().any(|&u| normal.dot(pos(u) - p).abs() > near) {
+            return None;
+        }
+        // The pieces of one cap may come from several solids' coplanar caps; they must all be
+        // one kind of cap, facing the same way.
+        if cap_of(from) {
+            let face = |g: u32| {
+                let (s, i) = source(g);
+                let [a, b, c] = solids[s].mesh.triangles[i].map(|u| solids[s].mesh.positions[u as usize]);
+                (solids[s].kind[i], (b - a).cross(c - a).dot(normal) > 0.0)
+            };
+            if sources.iter().any(|&h| face(h) != face(g)) {
+                return None;
+            }
+        } else if g != tube_source {
+            return None;
+        }
+        // Whether the region's triangles face along the source's normal: the fan's area vector
+        // says, far from zero.
+        let area: DVec3 = tris.iter().map(|&(x, y, _)| (pos(x) - p).cross(pos(y) - p)).sum();
+        let along = area.dot(normal) > 0.0;
+        out.extend(triangulate_chain(m, &chain, normal, along)?.into_iter().map(|t| (t, g)));
+    }
+    // Both runs end at the same two rim neighbours, and v lies on the straight edge between them.
+    let (a, b) = rim[0];
+    if rim[1] != (b, a) {
+        return None;
+    }
+    let (pa, pb) = (pos(a), pos(b));
+    let d = pb - pa;
+    let t = (p - pa).dot(d) / d.length_squared();
+    if !(t > 0.0 && t < 1.0) || (p - (pa + t * d)).length() > near {
+        return None;
+    }
+    Some(out)
+}
+
+/// Triangulates the polygon `chain` (closed by its last-to-first edge) in the plane with unit
+/// normal `normal`, by ear clipping. `along` says whether the chain runs counter-clockwise seen
+/// from the side `normal` points to; the triangles come out in the chain's own orientation.
+///
+/// The result depends only on the polygon's points, not on where its list starts nor on which
+/// way it runs: the chain is turned counter-clockwise about `normal`, each step clips the valid
+/// ear of best quality (ties broken by the tip's exact coordinates), and the triangles are turned
+/// back. So the same fan seen from two regions (an interface, listed in opposite orders) gets the
+/// same triangles. Returns `None` when some step finds no valid ear (a nearly degenerate fan,
+/// which is then left as it is).
+fn triangulate_chain(m: &TriMesh, chain: &[u32], normal: DVec3, along: bool) -> Option<Vec<[u32; 3]>> {
+    let mut poly: Vec<u32> = chain.to_vec();
+    if !along {
+        poly.reverse();
+    }
+    let axis = (0..3).min_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).expect("three axes");
+    let e1 = (DVec3::AXES[axis] - normal * normal[axis]).normalize();
+    let e2 = normal.cross(e1);
+    let flat = |u: u32| {
+        let q = m.positions[u as usize];
+        DVec2::new(q.dot(e1), q.dot(e2))
+    };
+    let orient = |a: DVec2, b: DVec2, c: DVec2| (b - a).perp_dot(c - a);
+    let mut out = Vec::new();
+    while poly.len() >= 3 {
+        let k = poly.len();
+        let mut best: Option<(f64, [u64; 3], usize)> = None;
+        for i in 0..k {
+            let (u, x, y) = (poly[(i + k - 1) % k], poly[i], poly[(i + 1) % k]);
+            let (a, b, c) = (flat(u), flat(x), flat(y));
+            if orient(a, b, c) <= 0.0 {
+                continue;
+            }
+            // No other corner of the polygon in the ear or on its sides.
+            let blocked = poly.iter().filter(|&&z| z != u && z != x && z != y).any(|&z| {
+                let q = flat(z);
+                orient(a, b, q) >= 0.0 && orient(b, c, q) >= 0.0 && orient(c, a, q) >= 0.0
+            });
+            if blocked {
+                continue;
+            }
+            let q = triangle_quality([u, x, y].map(|z| m.positions[z as usize]));
+            let key = point_bits(m.positions[x as usize]);
+            if best.is_none_or(|(bq, bk, _)| q > bq || (q == bq && key < bk)) {
+                best = Some((q, key, i));
+            }
+        }
+        let (_, _, i) = best?;
+        let tri = [poly[(i + k - 1) % k], poly[i], poly[(i + 1) % k]];
+        out.push(if along { tri } else { [tri[0], tri[2], tri[1]] });
+        poly.remove(i);
+    }
+    Some(out)
+}
+
+/// The checks after a step that rewrites a region's triangles (5, 7): still closed, oriented
+/// and free of self-intersections, with its volume and cap area (`before` and `after`, as
+/// (volume, cap area)) unchanged. The steps keep these by construction; checking keeps a bug
+/// from reaching a file.
+fn check_rewrite(m: &TriMesh, before: (f64, f64), after: (f64, f64), field: &str, step: &str) -> Result<(), Failure> {
+    check_closed_oriented(m)
+        .map_err(|e| Failure::Geometry(format!("{field}: not a closed solid after {step}: {e}")))?;
+    if let Some(&(a, b)) = find_self_intersections(m, 1).first() {
+        return Err(Failure::Geometry(format!("{field}: triangles {a} and {b} intersect after {step}")));
+    }
+    let changed = |x: f64, y: f64| (x - y).abs() > SAME_SURFACE * y.abs();
+    if changed(after.0, before.0) || changed(after.1, before.1) {
+        return Err(Failure::Geometry(format!(
+            "{field}: volume {} and cap area {} became {} and {} after {step}",
+            before.0, before.1, after.0, after.1
+        )));
+    }
+    Ok(())
+}
+
 /// Global node ids over all region files: one id per position (its k-th copy within a region,
 /// where a boolean split a touching point, gets the k-th id), so an interface vertex has the
 /// same id in both region files.
@@ -654,7 +1227,30 @@ fn build(
     }
     let t_bool = t0.elapsed();
     let region_ids: Vec<Region> = regions.iter().map(|(r, _)| *r).collect();
+    // Steps 5 and 7 rewrite triangles but never the surface: what each must keep.
+    let measure = |m: &TriMesh, cap: &dyn Fn(u32) -> bool| {
+        let caps = m.triangles.iter().zip(&m.face_ids).filter(|(_, &f)| cap(f)).map(|(t, _)| m.triangle_area(t));
+        (m.signed_volume(), caps.sum::<f64>())
+    };
+    let source_is_cap = |g: u32| {
+        let s = solids.partition_point(|s| s.first <= g) - 1;
+        matches!(solids[s].kind[(g - solids[s].first) as usize], FaceTag::Inlet(_) | FaceTag::Outlet(_))
+    };
+    let tag_is_cap = |f: u32| matches!(FaceTag::from_id(f), Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)));
+    let before: Vec<(f64, f64)> = meshes.iter().map(|m| measure(m, &source_is_cap)).collect();
+    let removed = remove_rim_splits(&mut meshes, &solids, tol);
+    for (i, m) in meshes.iter().enumerate() {
+        check_rewrite(m, before[i], measure(m, &source_is_cap), &fields[i], "its rim splits were removed")?;
+    }
+    let sources: Vec<Vec<u32>> = meshes.iter().map(|m| m.face_ids.clone()).collect();
     let (interfaces, warnings) = tag_regions(&region_ids, &mut meshes, &solids)?;
+    let mut caps = Vec::with_capacity(meshes.len());
+    for (i, m) in meshes.iter_mut().enumerate() {
+        let before = measure(m, &tag_is_cap);
+        caps.push(retriangulate_caps(m, &sources[i], &solids));
+        check_rewrite(m, before, measure(m, &tag_is_cap), &fields[i], "its caps were retriangulated")?;
+    }
+    let t_caps = t0.elapsed();
     let (gids, pool_size) = global_ids(&meshes);
 
     let formats: Vec<Format> =
@@ -690,6 +1286,8 @@ fn build(
             "triangles": m.triangles.len(),
             "vertices": m.positions.len(),
             "faces": faces,
+            "caps": caps[i].iter().map(CapPatch::json).collect::<Vec<_>>(),
+            "rim_splits_removed": removed[i],
             "files": files,
         }));
     }
@@ -751,7 +1349,8 @@ fn build(
         "timings_ms": {
             "inputs_and_loft": ms(t_loft),
             "booleans": ms(t_bool - t_loft),
-            "encoding": ms(t_encode - t_bool),
+            "caps": ms(t_caps - t_bool),
+            "encoding": ms(t_encode - t_caps),
         },
     });
     if common.preview {

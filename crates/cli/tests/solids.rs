@@ -157,11 +157,9 @@ fn makecut_regions_are_valid_tagged_and_conforming() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// `outer - lumen` is the wall of the single two-boundary loft of the same stations: on the
-/// same grid (the stations make every interpolant linear in the radii, and the edge length sets
-/// the ring spacing) both regions have the layered pipeline's volumes.
-#[test]
-fn wall_equals_the_layered_wall_of_the_same_stations() {
+/// The sample's two solids as the one two-boundary loft of the same stations (the layered
+/// pipeline), written as a config named `name`.
+fn layered_config(name: &str) -> PathBuf {
     let sample: Value = serde_json::from_slice(&std::fs::read(sample_path()).unwrap()).unwrap();
     let (outer, lumen) = (&sample["solids"]["outer"], &sample["solids"]["lumen"]);
     let stations: Vec<Value> = (0..outer.as_array().unwrap().len())
@@ -173,7 +171,80 @@ fn wall_equals_the_layered_wall_of_the_same_stations() {
             })
         })
         .collect();
-    let layered = write_config("layered", &serde_json::json!({"stations": stations}));
+    write_config(name, &serde_json::json!({"stations": stations}))
+}
+
+/// 4 sqrt(3) area / sum of squared edge lengths: 1 for an equilateral triangle, 0 for a
+/// degenerate one.
+fn quality(m: &TriMesh, t: &[u32; 3]) -> f64 {
+    let [a, b, c] = t.map(|v| m.positions[v as usize]);
+    let sq = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
+    4.0 * 3f64.sqrt() * 0.5 * (b - a).cross(c - a).length() / sq
+}
+
+/// Triangle count, area and minimum quality of the triangles tagged `tag`.
+fn face_stats(m: &TriMesh, tag: FaceTag) -> (usize, f64, f64) {
+    m.triangles
+        .iter()
+        .zip(&m.face_ids)
+        .filter(|(_, &f)| f == tag.id())
+        .fold((0, 0.0, f64::INFINITY), |(n, area, q), (t, _)| (n + 1, area + m.triangle_area(t), q.min(quality(m, t))))
+}
+
+/// Where the solids share coplanar end caps, the booleans split the lumen's rim at every crossing
+/// of the other cap's edges and leave thousands of slivers on the caps (17,998 triangles of
+/// quality down to 3e-4 per lumen cap before the rim splits were removed and the caps
+/// re-triangulated). Now every cap is within a factor of 2 of the layered build's triangle
+/// count with the same area and no triangle of quality 0.3 or less, the lumen wall is as many
+/// triangles as the layered build's (no rim splits left on the tube), and the regions stay
+/// closed, free of self-intersections, conforming and of the solids' volumes; at two edge
+/// lengths.
+#[test]
+fn caps_are_well_shaped_like_the_layered_build() {
+    let layered = layered_config("layered-caps");
+    use FaceTag::*;
+    for extra in [&[][..], &["--edge-length", "0.5"][..]] {
+        let mut args = vec!["--formats", "obj"];
+        args.extend_from_slice(extra);
+        let (o1, o2) = (temp("caps-layered"), temp("caps-solids"));
+        let a = run_ok(&layered, &args, &o1);
+        let b = run_ok(&sample_path(), &args, &o2);
+        let want = check_regions(&a, &o1);
+        let got = check_regions(&b, &o2);
+        for ((name, l), (_, s)) in want.iter().zip(&got) {
+            let r = if name == "lumen" { Region::Lumen } else { Region::Wall };
+            for tag in [Inlet(r), Outlet(r)] {
+                let (nl, al, _) = face_stats(l, tag);
+                let (ns, as_, qs) = face_stats(s, tag);
+                assert!(nl <= 2 * ns && ns <= 2 * nl, "{extra:?} {}: {ns} triangles, layered {nl}", tag.name());
+                assert!(qs > 0.3, "{extra:?} {}: minimum quality {qs}", tag.name());
+                assert!(rel(as_, al) < 1e-12, "{extra:?} {}: area {as_}, layered {al}", tag.name());
+            }
+            assert_eq!(face_stats(s, LumenWall).0, face_stats(l, LumenWall).0, "{extra:?} {name}: lumen wall");
+            let info = region(&b, name);
+            assert!(info["rim_splits_removed"].as_u64().unwrap() > 0, "{extra:?} {name}");
+            assert!(info["caps"].as_array().unwrap().iter().all(|c| c["retriangulated"] == true), "{info}");
+        }
+        let (lumen, wall) = (&got[0].1, &got[1].1);
+        assert_eq!(region(&b, "lumen")["rim_splits_removed"], region(&b, "wall")["rim_splits_removed"]);
+        assert!(oriented(lumen, LumenWall, false) == oriented(wall, LumenWall, true), "{extra:?}");
+        assert_eq!(b["interfaces"][0]["conforming"], true);
+        let solid = |n: &str| {
+            b["solids"].as_array().unwrap().iter().find(|s| s["name"] == n).unwrap()["volume"].as_f64().unwrap()
+        };
+        assert!(rel(lumen.signed_volume(), solid("lumen")) < 1e-12, "{extra:?}");
+        assert!(rel(lumen.signed_volume() + wall.signed_volume(), solid("outer")) < 1e-12, "{extra:?}");
+        let _ = std::fs::remove_dir_all(&o1);
+        let _ = std::fs::remove_dir_all(&o2);
+    }
+}
+
+/// `outer - lumen` is the wall of the single two-boundary loft of the same stations: on the
+/// same grid (the stations make every interpolant linear in the radii, and the edge length sets
+/// the ring spacing) both regions have the layered pipeline's volumes.
+#[test]
+fn wall_equals_the_layered_wall_of_the_same_stations() {
+    let layered = layered_config("layered");
     for extra in [&[][..], &["--edge-length", "2"][..]] {
         let mut args = vec!["--formats", "obj"];
         args.extend_from_slice(extra);
@@ -299,16 +370,25 @@ fn bad_expressions_and_flags_are_refused() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// The same files on one and two threads, caps included (the rim splits are removed in the
+/// order of their coordinates, and the caps re-triangulated patch by patch in triangle order),
+/// at the sample's edge length and a finer one; the report's cap entries agree too.
 #[test]
 fn same_bytes_on_one_and_two_threads() {
-    let (o1, o2) = (temp("t1"), temp("t2"));
-    run_ok(&sample_path(), &["--threads", "1"], &o1);
-    run_ok(&sample_path(), &["--threads", "2"], &o2);
-    for f in ["lumen.stl", "lumen.obj", "lumen.vtk", "lumen.vtp", "wall.stl", "wall.obj", "wall.vtk", "wall.vtp"] {
-        assert_eq!(std::fs::read(o1.join(f)).unwrap(), std::fs::read(o2.join(f)).unwrap(), "{f}");
+    for extra in [&[][..], &["--edge-length", "0.5"][..]] {
+        let (o1, o2) = (temp("t1"), temp("t2"));
+        let r1 = run_ok(&sample_path(), &[&["--threads", "1"][..], extra].concat(), &o1);
+        let r2 = run_ok(&sample_path(), &[&["--threads", "2"][..], extra].concat(), &o2);
+        for f in ["lumen.stl", "lumen.obj", "lumen.vtk", "lumen.vtp", "wall.stl", "wall.obj", "wall.vtk", "wall.vtp"] {
+            assert_eq!(std::fs::read(o1.join(f)).unwrap(), std::fs::read(o2.join(f)).unwrap(), "{extra:?} {f}");
+        }
+        for name in ["lumen", "wall"] {
+            assert_eq!(region(&r1, name)["caps"], region(&r2, name)["caps"], "{extra:?} {name}");
+            assert_eq!(region(&r1, name)["rim_splits_removed"], region(&r2, name)["rim_splits_removed"]);
+        }
+        let _ = std::fs::remove_dir_all(&o1);
+        let _ = std::fs::remove_dir_all(&o2);
     }
-    let _ = std::fs::remove_dir_all(&o1);
-    let _ = std::fs::remove_dir_all(&o2);
 }
 
 /// A branch: lumen = a + b in a wall of two outer tubes. Subtracting a and b one at a time cuts

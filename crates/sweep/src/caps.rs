@@ -12,8 +12,8 @@
 //! boundaries share their vertices, and the annulus is a crescent.
 
 use glam::DVec2;
-use spade::handles::FixedVertexHandle;
-use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use spade::handles::{FixedFaceHandle, FixedVertexHandle, InnerTag};
+use spade::{ConstrainedDelaunayTriangulation, Point2, PositionInTriangulation, Triangulation};
 use std::collections::HashSet;
 use std::f64::consts::TAU;
 
@@ -172,6 +172,314 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
     CapOutput { new_points, triangles }
 }
 
+/// A planar region bounded by polygon loops (a cap left by booleans, say), in its plane's
+/// coordinates: the boundary may have any shape and any number of holes, and its edges any
+/// lengths.
+pub struct RegionInput<'a> {
+    /// Boundary vertices (and any other vertex that must be kept) and their vertex ids.
+    pub points: &'a [DVec2],
+    pub ids: &'a [u32],
+    /// Boundary edges as indices into `points`, directed so that the region lies on their left
+    /// (the outer loop counter-clockwise, holes clockwise).
+    pub edges: &'a [[usize; 2]],
+    /// Target edge length of the interior triangles.
+    pub spacing: f64,
+}
+
+/// A lattice point is kept only this many spacings away from every boundary edge, so the
+/// triangles between the boundary and the lattice are about as tall as the lattice's own
+/// (an equilateral row is 0.87 spacings tall).
+const LATTICE_CLEARANCE: f64 = 0.6;
+
+/// Faces whose circumradius exceeds this multiple of their shortest edge are refined: sqrt 2,
+/// a minimum angle of 20.7 degrees, which Delaunay refinement reaches without runaway.
+const REFINE_RATIO: f64 = std::f64::consts::SQRT_2;
+
+/// Refinement stops after this many rounds, or when the points added reach this multiple of
+/// the points before it; a boundary that defeats it keeps the lattice's triangulation there.
+const REFINE_ROUNDS: usize = 40;
+const REFINE_POINT_FACTOR: usize = 1;
+
+/// Triangulates a planar region with spade's constrained Delaunay triangulation, keeping every
+/// boundary vertex and edge (constraint edges, never split) and adding interior points so the
+/// triangles are close to equilateral. Returns `None` when the boundary cannot be kept as
+/// given (its edges cross in the plane, or a constraint passes through another vertex).
+///
+/// The steps:
+/// 1. The boundary alone. Which faces are inside is decided by topology (`faces_left_of`).
+/// 2. An equilateral lattice of the given spacing, kept where it is inside and at least
+///    `LATTICE_CLEARANCE` spacings from the boundary. Inside the lattice the triangles are
+///    equilateral; near the boundary they join it as caps.rs's rings join a ring.
+/// 3. Delaunay refinement by off-centres (Üngör, "Off-centers: a new type of Steiner points for
+///    computing size-optimal quality-guaranteed Delaunay triangulations", 2004), in rounds: a
+///    face whose radius-edge ratio exceeds `REFINE_RATIO` gets the point on its shortest edge's
+///    bisector that makes the triangle over that edge just meet the bound, or its circumcentre
+///    if that is nearer. This grades the points down to a boundary edge much shorter than the
+///    spacing (booleans split a boundary where another solid's edges cross it). Unlike Ruppert's
+///    algorithm it never splits a boundary edge, which must stay as it is: a point that would
+///    land on an edge, on a vertex, outside the region or next to a vertex is not inserted.
+/// 4. The faces left of the boundary edges, by topology again.
+pub fn triangulate_region(region: &RegionInput, first_new_id: u32) -> Option<CapOutput> {
+    let h = region.spacing;
+    if !(h.is_finite() && h > 0.0) || region.points.iter().any(|p| !p.is_finite()) {
+        return None;
+    }
+    let mut cdt = Cdt::new();
+    let mut ids: Vec<u32> = Vec::new();
+    let handles: Vec<FixedVertexHandle> =
+        region.points.iter().zip(region.ids).map(|(p, &id)| insert(&mut cdt, &mut ids, *p, id)).collect();
+    if cdt.num_vertices() != region.points.len() {
+        // Two boundary points coincide in the plane.
+        return None;
+    }
+    for &[a, b] in region.edges {
+        let added = cdt.try_add_constraint(handles[a], handles[b]);
+        if added.len() != 1 {
+            return None;
+        }
+    }
+    let left: HashSet<(u32, u32)> = region.edges.iter().map(|&[a, b]| (region.ids[a], region.ids[b])).collect();
+    // Faces of boundary vertices only are never created by inserting a point (every new face
+    // holds it), so the inside ones, found now, stay the only inside faces without a new point.
+    let boundary_inside: HashSet<[u32; 3]> = faces_left_of(&cdt, &ids, &left).into_iter().map(sorted).collect();
+    let fixed = region.points.len();
+    let inside = |cdt: &Cdt, ids: &[u32], f: FixedFaceHandle<InnerTag>| {
+        let v = cdt.face(f).vertices();
+        v.iter().any(|v| v.fix().index() >= fixed) || boundary_inside.contains(&sorted(v.map(|v| ids[v.fix().index()])))
+    };
+    let mut new_points: Vec<DVec2> = Vec::new();
+    let mut try_insert = |cdt: &mut Cdt, ids: &mut Vec<u32>, p: DVec2, min_gap: f64| -> bool {
+        if !p.is_finite() {
+            return false;
+        }
+        let PositionInTriangulation::OnFace(f) = cdt.locate(Point2::new(p.x, p.y)) else { return false };
+        if !inside(cdt, ids, f) {
+            return false;
+        }
+        let near = cdt.face(f).vertices().iter().any(|v| {
+            let q = v.position();
+            DVec2::new(q.x, q.y).distance(p) < min_gap
+        });
+        if near {
+            return false;
+        }
+        insert(cdt, ids, p, first_new_id + new_points.len() as u32);
+        new_points.push(p);
+        true
+    };
+
+    // Step 2: the lattice, rows sqrt(3)/2 spacings apart, every other row shifted by half.
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for p in region.points {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let near_boundary = EdgeGrid::new(region, h);
+    let row = h * 0.866_025_403_784_438_6;
+    let rows = ((hi.y - lo.y) / row).floor() as usize;
+    let cols = ((hi.x - lo.x) / h).floor() as usize + 1;
+    // Centre the lattice in the bounding box, so a symmetric region gets a symmetric lattice.
+    let y0 = lo.y + 0.5 * (hi.y - lo.y - rows as f64 * row);
+    let x0 = lo.x + 0.5 * (hi.x - lo.x - (cols as f64 - 0.5) * h);
+    for j in 0..=rows {
+        let shift = if j % 2 == 1 { 0.5 * h } else { 0.0 };
+        for i in 0..cols {
+            let p = DVec2::new(x0 + shift + i as f64 * h, y0 + j as f64 * row);
+            if !near_boundary.within(region, p, LATTICE_CLEARANCE * h) {
+                try_insert(&mut cdt, &mut ids, p, 0.5 * h);
+            }
+        }
+    }
+
+    // Step 3: refinement by off-centres.
+    let budget = REFINE_POINT_FACTOR * cdt.num_vertices();
+    let mut added = 0;
+    for _ in 0..REFINE_ROUNDS {
+        let mut candidates = Vec::new();
+        for f in cdt.fixed_inner_faces() {
+            if !inside(&cdt, &ids, f) {
+                continue;
+            }
+            let p = cdt.face(f).positions().map(|q| DVec2::new(q.x, q.y));
+            if let Some(c) = off_centre(p) {
+                candidates.push(c);
+            }
+        }
+        let mut any = false;
+        for (c, gap) in candidates {
+            if added >= budget {
+                break;
+            }
+            if try_insert(&mut cdt, &mut ids, c, gap) {
+                added += 1;
+                any = true;
+            }
+        }
+        if !any || added >= budget {
+            break;
+        }
+    }
+
+    // Step 4.
+    let triangles = faces_left_of(&cdt, &ids, &left);
+    // Every boundary edge must be used once, by a face on its left.
+    let mut used: HashSet<(u32, u32)> = HashSet::new();
+    for t in &triangles {
+        for k in 0..3 {
+            used.insert((t[k], t[(k + 1) % 3]));
+        }
+    }
+    if !left.iter().all(|e| used.contains(e)) {
+        return None;
+    }
+    Some(CapOutput { new_points, triangles })
+}
+
+/// The point to insert for a face whose radius-edge ratio exceeds `REFINE_RATIO`, and the
+/// distance it must keep from the vertices of the face it falls in (half the shortest edge, so
+/// it does not make a new short edge); `None` for a good face.
+fn off_centre(p: [DVec2; 3]) -> Option<(DVec2, f64)> {
+    let len = |k: usize| p[k].distance(p[(k + 1) % 3]);
+    let k = (0..3).min_by(|&a, &b| len(a).total_cmp(&len(b))).expect("three edges");
+    let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+    let l = len(k);
+    let (ab, ac) = (b - a, c - a);
+    let d = 2.0 * ab.perp_dot(ac);
+    if l <= 0.0 || d == 0.0 {
+        return None;
+    }
+    // Circumcentre relative to a.
+    let cc = DVec2::new(
+        ac.y * ab.length_squared() - ab.y * ac.length_squared(),
+        ab.x * ac.length_squared() - ac.x * ab.length_squared(),
+    ) / d;
+    let radius = cc.length();
+    if radius <= REFINE_RATIO * l {
+        return None;
+    }
+    let mid = 0.5 * ab;
+    // The unit normal of the shortest edge towards the third corner.
+    let mut normal = ab.perp() / l;
+    if normal.dot(ac - mid) < 0.0 {
+        normal = -normal;
+    }
+    // The apex over the edge whose triangle has radius-edge ratio exactly REFINE_RATIO.
+    let height = (REFINE_RATIO * REFINE_RATIO * l * l - 0.25 * l * l).sqrt() + REFINE_RATIO * l;
+    let centre_height = (cc - mid).dot(normal);
+    let at = if centre_height <= height { cc } else { mid + height * normal };
+    Some((a + at, 0.5 * l))
+}
+
+/// Boundary edges bucketed on a square grid, to find the edges near a point.
+struct EdgeGrid {
+    origin: DVec2,
+    cell: f64,
+    size: (usize, usize),
+    buckets: Vec<Vec<usize>>,
+}
+
+impl EdgeGrid {
+    fn new(region: &RegionInput, cell: f64) -> EdgeGrid {
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for p in region.points {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        let size = (((hi.x - lo.x) / cell) as usize + 1, ((hi.y - lo.y) / cell) as usize + 1);
+        let mut grid = EdgeGrid { origin: lo, cell, size, buckets: vec![Vec::new(); size.0 * size.1] };
+        for (e, &[a, b]) in region.edges.iter().enumerate() {
+            let (p, q) = (region.points[a], region.points[b]);
+            let (i0, j0) = grid.cell_of(p.min(q));
+            let (i1, j1) = grid.cell_of(p.max(q));
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    grid.buckets[j * size.0 + i].push(e);
+                }
+            }
+        }
+        grid
+    }
+
+    fn cell_of(&self, p: DVec2) -> (usize, usize) {
+        let c = (p - self.origin) / self.cell;
+        let clamp = |x: f64, n: usize| (x.max(0.0) as usize).min(n - 1);
+        (clamp(c.x, self.size.0), clamp(c.y, self.size.1))
+    }
+
+    /// Whether some boundary edge passes within `r` of `p`.
+    fn within(&self, region: &RegionInput, p: DVec2, r: f64) -> bool {
+        let (i0, j0) = self.cell_of(p - DVec2::splat(r));
+        let (i1, j1) = self.cell_of(p + DVec2::splat(r));
+        (j0..=j1).any(|j| {
+            (i0..=i1).any(|i| {
+                self.buckets[j * self.size.0 + i].iter().any(|&e| {
+                    let [a, b] = region.edges[e];
+                    segment_distance(p, region.points[a], region.points[b]) < r
+                })
+            })
+        })
+    }
+}
+
+fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+    p.distance(a + t * ab)
+}
+
+fn sorted(mut t: [u32; 3]) -> [u32; 3] {
+    t.sort_unstable();
+    t
+}
+
+/// The faces of `cdt` that lie left of the directed boundary edges `left` (pool ids, as `ids`
+/// maps spade's vertex handles), as counter-clockwise pool-id triangles in spade's face order.
+///
+/// The triangulation covers the convex hull; the region is decided by topology, not by testing
+/// points against polygons: spade's faces are counter-clockwise, so a face holding the boundary
+/// edge u -> v lies on its left and one holding v -> u on its right. (A centroid test misjudges
+/// the slivers between a contour's collinear boundary points.) Faces with no boundary edge take
+/// the side of their neighbours across edges that are not boundary edges.
+fn faces_left_of(cdt: &Cdt, ids: &[u32], left: &HashSet<(u32, u32)>) -> Vec<[u32; 3]> {
+    let id_of = |h: FixedVertexHandle| ids[h.index()];
+    let faces: Vec<_> = cdt.fixed_inner_faces().collect();
+    // 1 inside, 0 outside, u8::MAX not yet known.
+    let mut side = vec![u8::MAX; cdt.all_faces().len()];
+    let mut queue = Vec::new();
+    for &f in &faces {
+        let mut verdict: Option<bool> = None;
+        for e in cdt.face(f).adjacent_edges() {
+            let (u, v) = (id_of(e.from().fix()), id_of(e.to().fix()));
+            let mut judge = |ok: bool| verdict = Some(verdict.unwrap_or(true) && ok);
+            if left.contains(&(u, v)) {
+                judge(true);
+            }
+            if left.contains(&(v, u)) {
+                judge(false);
+            }
+        }
+        if let Some(inside) = verdict {
+            side[f.index()] = inside as u8;
+            queue.push(f);
+        }
+    }
+    while let Some(f) = queue.pop() {
+        for e in cdt.face(f).adjacent_edges() {
+            let (u, v) = (id_of(e.from().fix()), id_of(e.to().fix()));
+            if left.contains(&(u, v)) || left.contains(&(v, u)) {
+                continue;
+            }
+            if let Some(g) = e.rev().face().as_inner() {
+                if side[g.fix().index()] == u8::MAX {
+                    side[g.fix().index()] = side[f.index()];
+                    queue.push(g.fix());
+                }
+            }
+        }
+    }
+    faces.iter().filter(|f| side[f.index()] == 1).map(|&f| cdt.face(f).vertices().map(|v| id_of(v.fix()))).collect()
+}
+
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 
 fn insert(cdt: &mut Cdt, ids: &mut Vec<u32>, p: DVec2, id: u32) -> FixedVertexHandle {
@@ -254,5 +562,94 @@ mod tests {
             let e = (n as u32 + (j + 1) % n as u32, n as u32 + j);
             assert!(out.triangles.iter().any(|t| (0..3).any(|k| (t[k], t[(k + 1) % 3]) == e)));
         }
+    }
+
+    /// The quality measure of the solids' cap tests: 4 sqrt(3) area / sum of squared edges.
+    fn quality(p: DVec2, q: DVec2, r: DVec2) -> f64 {
+        let area = 0.5 * (q - p).perp_dot(r - p);
+        4.0 * 3f64.sqrt() * area / ((q - p).length_squared() + (r - q).length_squared() + (p - r).length_squared())
+    }
+
+    /// A disk with a hole (n-gons of radii 5 and 2), optionally with some sides split into
+    /// collinear pieces down to 1/500 of the spacing, as booleans leave a cap: the triangulation,
+    /// all its points and the number of boundary edges.
+    fn annulus_region(n: usize, fractions: &[f64]) -> (Vec<DVec2>, Vec<[usize; 2]>, f64, CapOutput) {
+        let mut points = Vec::new();
+        let mut edges = Vec::new();
+        let ring = |r: f64, ccw: bool, points: &mut Vec<DVec2>, edges: &mut Vec<[usize; 2]>| {
+            let start = points.len();
+            let corner = |j: usize| {
+                let a = TAU * j as f64 / n as f64;
+                DVec2::new(0.3 + r * a.cos(), -0.7 + r * a.sin())
+            };
+            for j in 0..n {
+                let (a, b) = (corner(j), corner(j + 1));
+                points.push(a);
+                if j % 3 == 0 {
+                    for f in fractions {
+                        points.push(a + f * (b - a));
+                    }
+                }
+            }
+            let count = points.len() - start;
+            for k in 0..count {
+                let (a, b) = (start + k, start + (k + 1) % count);
+                edges.push(if ccw { [a, b] } else { [b, a] });
+            }
+        };
+        ring(5.0, true, &mut points, &mut edges);
+        ring(2.0, false, &mut points, &mut edges);
+        let ids: Vec<u32> = (0..points.len() as u32).collect();
+        let spacing = TAU * 5.0 / n as f64;
+        let region = RegionInput { points: &points, ids: &ids, edges: &edges, spacing };
+        let out = triangulate_region(&region, points.len() as u32).expect("a valid region");
+        let all: Vec<DVec2> = points.iter().chain(&out.new_points).copied().collect();
+        (all, edges, spacing, out)
+    }
+
+    /// Every boundary edge is kept once, on its left, and the area is exact, with or without
+    /// split sides. Without splits (the solids' caps once their rim splits are removed) no
+    /// triangle is worse than the solids' cap threshold and the triangles are about as many as
+    /// equilateral ones of the spacing. With splits the graded refinement still leaves slivers
+    /// at the shortest pieces (today about 0.005), which is why the solids remove the splits
+    /// before they re-triangulate a cap.
+    #[test]
+    fn region_keeps_its_boundary_and_is_well_shaped_without_splits() {
+        let n = 40;
+        let s = (TAU / n as f64).sin();
+        let expected = 0.5 * n as f64 * (25.0 - 4.0) * s;
+        for fractions in [&[][..], &[0.002, 0.31, 0.9977][..]] {
+            let (all, edges, spacing, out) = annulus_region(n, fractions);
+            let pos = |i: u32| all[i as usize];
+            let a = area(&out.triangles, &pos);
+            assert!((a - expected).abs() < 1e-12 * expected, "{fractions:?}: {a} vs {expected}");
+            for &[a, b] in &edges {
+                let e = (a as u32, b as u32);
+                let uses = out.triangles.iter().filter(|t| (0..3).any(|k| (t[k], t[(k + 1) % 3]) == e)).count();
+                assert_eq!(uses, 1, "{fractions:?}: boundary edge {e:?}");
+            }
+            let worst = out.triangles.iter().map(|t| quality(pos(t[0]), pos(t[1]), pos(t[2]))).fold(1.0, f64::min);
+            assert!(worst > 0.0, "{fractions:?}: minimum quality {worst}");
+            if fractions.is_empty() {
+                assert!(worst > 0.3, "minimum quality {worst}");
+                let equilateral = 0.433 * spacing * spacing;
+                assert!(
+                    (out.triangles.len() as f64) < 2.0 * expected / equilateral,
+                    "{} triangles",
+                    out.triangles.len()
+                );
+            }
+        }
+    }
+
+    /// Boundary edges that cross in the plane cannot be kept: the region is refused, not
+    /// triangulated differently.
+    #[test]
+    fn region_with_crossing_edges_is_refused() {
+        let points = [DVec2::new(0.0, 0.0), DVec2::new(1.0, 1.0), DVec2::new(1.0, 0.0), DVec2::new(0.0, 1.0)];
+        let ids = [0, 1, 2, 3];
+        let edges = [[0, 1], [1, 2], [2, 3], [3, 0]];
+        let region = RegionInput { points: &points, ids: &ids, edges: &edges, spacing: 0.3 };
+        assert!(triangulate_region(&region, 4).is_none());
     }
 }
