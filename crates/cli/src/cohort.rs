@@ -281,6 +281,9 @@ pub fn run(a: &CohortArgs) -> Result<(), Failure> {
     out.add(&format!("manifest{suffix}.json"), aneumesh_cohort::manifest_json(&rows, &meta).into_bytes());
     out.add(&format!("manifest{suffix}.csv"), aneumesh_cohort::manifest_csv(&rows).into_bytes());
     if preview {
+        // Each case kept its preview as the PNG it wrote rather than as pixels: compressed it is
+        // some 50 times smaller than the 1200 x 600 image, so a cohort of thousands holds its
+        // previews in megabytes, and decoding one again for the sheet costs about 10 ms.
         let thumbs: Vec<(String, aneumesh_render::Image)> = done
             .iter()
             .filter_map(|d| {
