@@ -195,3 +195,50 @@ def test_eccentric_output_is_identical_on_1_and_2_threads(tmp_path):
     b = run_ok(CASES["eccentric"] + ["--threads", "2", "--formats", "stl,obj"], tmp_path / "b")
     for f in sorted(p.name for p in a.out.iterdir() if p.suffix in (".stl", ".obj")):
         assert (a.out / f).read_bytes() == (b.out / f).read_bytes(), f
+
+
+def _contour3d_config(tmp_path, tilt_point: float = 0.0):
+    """A straight vessel along (1, 0, 1) / sqrt(2), 60 mm, three stations whose lumen is given
+    as a 3D contour (a circle of radius 8 mm around the axis, 360 points, as a segmentation
+    exports it) with a 1.5 mm wall offset; `tilt_point` lifts one point off its plane."""
+    axis = np.array([1.0, 0.0, 1.0]) / math.sqrt(2.0)
+    e1 = np.array([0.0, 1.0, 0.0])
+    e2 = np.cross(axis, e1)
+    stations = []
+    for i, s in enumerate([0.0, 30.0, 60.0]):
+        o = s * axis
+        t = np.linspace(0, 2 * math.pi, 360, endpoint=False)
+        pts = o + 8.0 * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+        if i == 1:
+            pts[17] += tilt_point * axis
+        stations.append({"name": f"c{i}", "origin": o.tolist(),
+                         "radii": [{"contour3d": pts.tolist()}, {"offset": 1.5}]})
+    path = tmp_path / f"contour3d_{tilt_point}.json"
+    path.write_text(json.dumps({"layers": ["lumen", "wall"], "stations": stations}))
+    return path
+
+
+def test_3d_contours_are_taken_into_their_section_planes(tmp_path):
+    c = run_ok(["sections", "--config", _contour3d_config(tmp_path)], tmp_path / "out")
+    assert_valid_case(c)
+    # The contour is the 8 mm circle around the tilted axis, whatever the frame's orientation:
+    # the lumen is that cylinder (its 360-gon resampled on the sweep's rays) and the wall is
+    # 1.5 mm on every ray.
+    lumen = c.region("lumen")
+    assert rel(lumen["volume"], math.pi * 64.0 * 60.0) < 2e-3, lumen["volume"]
+    layer = c.report["layers"][0]
+    assert abs(layer["min_thickness"] - 1.5) < 1e-9 and abs(layer["max_thickness"] - 1.5) < 1e-9, layer
+    v, _ = c.obj("lumen")
+    axis = np.array([1.0, 0.0, 1.0]) / math.sqrt(2.0)
+    radial = v - np.outer(v @ axis, axis)
+    rho = np.linalg.norm(radial, axis=1)
+    on_wall = rho > 7.9
+    assert abs(rho[on_wall].max() - 8.0) < 1e-9 and rho[on_wall].min() > 8.0 * math.cos(math.pi / 360) - 1e-9
+
+
+def test_a_3d_contour_off_its_section_plane_is_refused(tmp_path):
+    out = tmp_path / "out"
+    proc = run(["sections", "--config", _contour3d_config(tmp_path, tilt_point=1.0), "--out", out])
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "c1.radii[0]" in proc.stderr and "point 17" in proc.stderr and "off the section plane" in proc.stderr
+    assert not out.exists() or list(out.iterdir()) == []

@@ -210,7 +210,16 @@ struct StationJson {
 /// {"circle": r}, {"ellipse": [a, b], "rotation": degrees}, {"fourier": {"r0": r, "cos": [...],
 /// "sin": [...]}}, {"contour": [[u, v], ...]} (mm in the section plane about its centre) or
 /// {"offset": t}, the boundary inside moved out by t along the rays.
-fn parse_shape(v: &serde_json::Value, field: &str, inner: Option<&Shape>) -> Result<Shape, Failure> {
+/// How a station maps a 3D point into its section plane: in-plane coordinates about the
+/// section centre, and the distance off the plane.
+type ToPlane<'a> = &'a dyn Fn(DVec3) -> (DVec2, f64);
+
+fn parse_shape(
+    v: &serde_json::Value,
+    field: &str,
+    inner: Option<&Shape>,
+    plane: Option<ToPlane>,
+) -> Result<Shape, Failure> {
     let bad = |why: &str| Failure::Input(format!("{field} = {v}: {why}"));
     let num = |x: &serde_json::Value, what: &str| {
         x.as_f64().ok_or_else(|| bad(&format!("{what} must be a number of millimetres")))
@@ -222,10 +231,10 @@ fn parse_shape(v: &serde_json::Value, field: &str, inner: Option<&Shape>) -> Res
         .as_object()
         .ok_or_else(|| bad("give a radius or a shape object (circle, ellipse, fourier, contour, offset)"))?;
     let allowed: &[&str] = if obj.contains_key("ellipse") { &["ellipse", "rotation"] } else { &[] };
-    let kind = ["circle", "ellipse", "fourier", "contour", "offset"]
+    let kind = ["circle", "ellipse", "fourier", "contour3d", "contour", "offset"]
         .into_iter()
         .find(|k| obj.contains_key(*k))
-        .ok_or_else(|| bad("unknown shape; use circle, ellipse, fourier, contour or offset"))?;
+        .ok_or_else(|| bad("unknown shape; use circle, ellipse, fourier, contour, contour3d or offset"))?;
     if let Some(k) = obj.keys().find(|k| k.as_str() != kind && !allowed.contains(&k.as_str())) {
         return Err(bad(&format!("unknown key {k:?} for a {kind}")));
     }
@@ -279,6 +288,27 @@ fn parse_shape(v: &serde_json::Value, field: &str, inner: Option<&Shape>) -> Res
                 .collect::<Result<Vec<_>, _>>()?;
             Shape::contour(&pts).map_err(|e| Failure::Input(format!("{field}: {e}")))
         }
+        "contour3d" => {
+            let to_plane = plane.expect("stations with 3D contours get their section planes");
+            let pts = x
+                .as_array()
+                .ok_or_else(|| bad("contour3d takes a list of [x, y, z] points"))?
+                .iter()
+                .map(|p| match p.as_array().map(|a| a.as_slice()) {
+                    Some([a, b, c]) => Ok(to_plane(DVec3::new(num(a, "x")?, num(b, "y")?, num(c, "z")?))),
+                    _ => Err(bad("each contour3d point is [x, y, z] in mm")),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let size = pts.iter().map(|(q, _)| q.length()).fold(0.0, f64::max);
+            let limit = Tolerances::default().contour_plane * size;
+            if let Some((i, (_, d))) = pts.iter().enumerate().find(|(_, (_, d))| !(d.abs() <= limit)) {
+                return Err(Failure::Input(format!(
+                    "{field}: contour3d point {i} lies {d:.4} mm off the section plane (allowed {limit:.4} mm, 2% of the contour's size). Sections are perpendicular to the centerline through the stations' origins; put the origin on the vessel's axis at this contour, or give in-plane coordinates with \"contour\""
+                )));
+            }
+            let flat: Vec<DVec2> = pts.iter().map(|(q, _)| *q).collect();
+            Shape::contour(&flat).map_err(|e| Failure::Input(format!("{field}: {e}")))
+        }
         _ => {
             let by = num(x, "the offset")?;
             let base =
@@ -299,15 +329,35 @@ fn region_by_name(n: &str) -> Option<Region> {
 }
 
 /// The stations of one loft; `list` names them in messages ("stations", "solids.outer").
-fn parse_stations(stations: &[StationJson], list: &str) -> Result<Vec<SectionInput>, Failure> {
+fn parse_stations(stations: &[StationJson], list: &str, frame: FrameMode) -> Result<Vec<SectionInput>, Failure> {
+    // 3D contours are taken into their section planes, which the centerline through the
+    // origins fixes; the loft later builds the same centerline and frames from the same origins.
+    let has_3d = stations.iter().any(|s| s.radii.iter().any(|v| v.get("contour3d").is_some()));
+    let frames = if has_3d && stations.len() >= 2 && stations.iter().all(|s| s.origin.iter().all(|c| c.is_finite())) {
+        let origins: Vec<DVec3> = stations.iter().map(|s| DVec3::from_array(s.origin)).collect();
+        Some(cases::station_frames(&origins, frame)?.2)
+    } else if has_3d {
+        return Err(Failure::Input(format!(
+            "{list}: 3D contours need at least 2 stations with finite origins to place their section planes"
+        )));
+    } else {
+        None
+    };
     stations
         .iter()
         .enumerate()
         .map(|(i, s)| {
             let name = s.name.clone().unwrap_or_else(|| format!("{list}[{i}]"));
+            let center = s.center.map(DVec2::from_array).unwrap_or(DVec2::ZERO);
+            let to_plane = |p: DVec3| {
+                let f = &frames.as_ref().expect("frames exist for 3D contours")[i];
+                let d = p - f.origin;
+                (DVec2::new(d.dot(f.normal), d.dot(f.binormal)) - center, d.dot(f.normal.cross(f.binormal)))
+            };
             let mut shapes: Vec<Shape> = Vec::with_capacity(s.radii.len());
             for (b, v) in s.radii.iter().enumerate() {
-                let shape = parse_shape(v, &format!("{name}.radii[{b}]"), shapes.last())?;
+                let plane: Option<ToPlane> = if frames.is_some() { Some(&to_plane) } else { None };
+                let shape = parse_shape(v, &format!("{name}.radii[{b}]"), shapes.last(), plane)?;
                 shapes.push(shape);
             }
             Ok(SectionInput {
@@ -345,7 +395,7 @@ pub fn sections_input(a: &SectionsArgs, mut interp: Interp) -> Result<Sections, 
     if f.solids.is_some() || f.regions.is_some() {
         return solids_input(a, f, frame, interp).map(Sections::Solids);
     }
-    let input = parse_stations(&f.stations, "stations")?;
+    let input = parse_stations(&f.stations, "stations", frame)?;
     let nr = input.first().map_or(0, |s| s.shapes.len());
     let layers = match &f.layers {
         Some(names) => names
@@ -408,7 +458,7 @@ fn solids_input(
     }
     let solids = solids
         .iter()
-        .map(|(name, stations)| Ok((name.clone(), parse_stations(stations, &format!("solids.{name}"))?)))
+        .map(|(name, stations)| Ok((name.clone(), parse_stations(stations, &format!("solids.{name}"), frame)?)))
         .collect::<Result<Vec<_>, Failure>>()?;
     let regions = regions
         .into_iter()

@@ -28,10 +28,16 @@ pub struct Tolerances {
     /// of a coordinate, far above the few ulps a rigid motion or a construction moves a point,
     /// and for models of order 100 mm it is 1e-10 mm, far below any feature worth keeping.
     pub boolean_snap: f64,
+    /// A 3D contour (a segmentation's) must lie in its section plane, the plane perpendicular
+    /// to the centerline at its station, to within this fraction of its largest radius: its
+    /// points are projected into that plane, and a contour tilted further would be distorted
+    /// by the projection rather than lofted as given. 2% is a tenth of a millimetre on a 5 mm
+    /// neck, about a segmentation's voxel.
+    pub contour_plane: f64,
 }
 
 impl Default for Tolerances {
     fn default() -> Self {
-        Tolerances { zero_thickness: 1e-9, fold_margin: 1e-6, coverage: 0.02, boolean_snap: 1e-12 }
+        Tolerances { zero_thickness: 1e-9, fold_margin: 1e-6, coverage: 0.02, boolean_snap: 1e-12, contour_plane: 0.02 }
     }
 }

@@ -283,6 +283,24 @@ pub fn default_layers(radii: usize) -> Vec<Region> {
     }
 }
 
+/// The centerline through manual sections' origins (a straight line for two, else the
+/// interpolating spline), each origin's arc length, and the section frame there: what places a
+/// section, so 3D contours can be taken into their section plane before the loft is built.
+pub fn station_frames(
+    origins: &[DVec3],
+    frame: FrameMode,
+) -> Result<(Centerline, Vec<f64>, Vec<centerline::Frame>), SweepError> {
+    let cl = if origins.len() == 2 {
+        Centerline::straight(origins[0], origins[1])
+    } else {
+        Centerline::interpolate(origins)
+    }
+    .map_err(|e| SweepError::input("stations.origin", "", e.to_string()))?;
+    let knots = cl.knot_arc_lengths();
+    let frames = cl.frames(&knots, frame).map_err(|e| SweepError::Geometry(e.to_string()))?;
+    Ok((cl, knots, frames))
+}
+
 /// Manual sections lofted in the order given: the centerline interpolates the section origins
 /// and each section sits at its origin's arc length, perpendicular to the centerline (or
 /// horizontal with `FrameMode::FixedZ`). A given normal must agree with that plane; it is a
@@ -321,11 +339,7 @@ pub fn sections(
         }
     }
     let points: Vec<DVec3> = input.iter().map(|s| s.origin).collect();
-    let cl =
-        if points.len() == 2 { Centerline::straight(points[0], points[1]) } else { Centerline::interpolate(&points) }
-            .map_err(|e| SweepError::input("stations.origin", "", e.to_string()))?;
-    let knots = cl.knot_arc_lengths();
-    let frames = cl.frames(&knots, frame).map_err(|e| SweepError::Geometry(e.to_string()))?;
+    let (cl, knots, frames) = station_frames(&points, frame)?;
     let mut stations = Vec::with_capacity(input.len());
     for (i, sec) in input.iter().enumerate() {
         if let Some(nrm) = sec.normal {
