@@ -106,69 +106,16 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
         insert(&mut cdt, &mut ids, *p, first_new_id + k as u32);
     }
 
-    // Which faces are the cap. The triangulation covers the convex hull; the cap is what lies
-    // left of the outer ring and right of the inner one, both running counter-clockwise. That is
-    // decided by topology, not by testing points against polygons: spade's faces are
-    // counter-clockwise, so a face holding the ring edge u -> v lies on its left and one holding
-    // v -> u on its right. (A centroid test misjudges the slivers between a contour's
-    // collinear ring points.) Faces with no ring edge take the side of their neighbours across
-    // edges that are not ring edges.
-    let ring_edges = |ring: &[u32]| -> HashSet<(u32, u32)> {
-        (0..ring.len()).map(|j| (ring[j], ring[(j + 1) % ring.len()])).collect()
-    };
-    let outer_edges = ring_edges(cap.outer.1);
-    let inner_edges = cap.inner.map(|(_, v)| ring_edges(v)).unwrap_or_default();
-    let id_of = |h: FixedVertexHandle| ids[h.index()];
-    let faces: Vec<_> = cdt.fixed_inner_faces().collect();
-    // 1 inside, 0 outside, u8::MAX not yet known.
-    let mut side = vec![u8::MAX; cdt.all_faces().len()];
-    let mut queue = Vec::new();
-    for &f in &faces {
-        let face = cdt.face(f);
-        let mut verdict: Option<bool> = None;
-        for e in face.adjacent_edges() {
-            let (u, v) = (id_of(e.from().fix()), id_of(e.to().fix()));
-            let mut judge = |ok: bool| verdict = Some(verdict.unwrap_or(true) && ok);
-            if outer_edges.contains(&(u, v)) {
-                judge(true);
-            }
-            if outer_edges.contains(&(v, u)) {
-                judge(false);
-            }
-            if inner_edges.contains(&(u, v)) {
-                judge(false);
-            }
-            if inner_edges.contains(&(v, u)) {
-                judge(true);
-            }
-        }
-        if let Some(inside) = verdict {
-            side[f.index()] = inside as u8;
-            queue.push(f);
-        }
+    // The cap is what lies left of the outer ring and right of the inner one, both running
+    // counter-clockwise: left of the outer ring's edges and of the inner ring's reversed. Where
+    // the rings share an edge (a layer absent there) it is in the set both ways round, so
+    // neither side of it is cap.
+    let ring = |r: &[u32]| -> Vec<(u32, u32)> { (0..r.len()).map(|j| (r[j], r[(j + 1) % r.len()])).collect() };
+    let mut left: HashSet<(u32, u32)> = ring(cap.outer.1).into_iter().collect();
+    if let Some((_, inner)) = cap.inner {
+        left.extend(ring(inner).into_iter().map(|(u, v)| (v, u)));
     }
-    while let Some(f) = queue.pop() {
-        for e in cdt.face(f).adjacent_edges() {
-            let (u, v) = (id_of(e.from().fix()), id_of(e.to().fix()));
-            let ring = [(u, v), (v, u)].iter().any(|k| outer_edges.contains(k) || inner_edges.contains(k));
-            if ring {
-                continue;
-            }
-            if let Some(g) = e.rev().face().as_inner() {
-                if side[g.fix().index()] == u8::MAX {
-                    side[g.fix().index()] = side[f.index()];
-                    queue.push(g.fix());
-                }
-            }
-        }
-    }
-    let mut triangles = Vec::new();
-    for &f in &faces {
-        if side[f.index()] == 1 {
-            let v = cdt.face(f).vertices();
-            triangles.push([id_of(v[0].fix()), id_of(v[1].fix()), id_of(v[2].fix())]);
-        }
-    }
+    let triangles = faces_left_of(&cdt, &ids, &left);
     CapOutput { new_points, triangles }
 }
 
