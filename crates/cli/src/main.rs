@@ -83,6 +83,17 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, Failure>
         .map_err(|e| Failure::Geometry(format!("cannot start {threads:?} worker threads: {e}")))
 }
 
+/// A preview's title: the one given, else the output folder's name.
+pub fn preview_title(common: &Common) -> String {
+    common.preview_title.clone().unwrap_or_else(|| {
+        std::fs::canonicalize(&common.out)
+            .unwrap_or(common.out.clone())
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    })
+}
+
 fn run(cli: Cli) -> Result<(), Failure> {
     let t0 = Instant::now();
     let tol = Tolerances::default();
@@ -227,13 +238,7 @@ pub fn produce(
     );
     let mut report = report;
     if common.preview {
-        let title = common.preview_title.clone().unwrap_or_else(|| {
-            std::fs::canonicalize(&common.out)
-                .unwrap_or(common.out.clone())
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        });
+        let title = preview_title(common);
         let surfaces: Vec<(String, aneumesh_core::TriMesh)> =
             model.regions.iter().zip(&stats).map(|(r, m)| (r.region.name().to_string(), m.clone())).collect();
         out.add("preview.png", preview::render(&title, &report, &surfaces, preview::DEFAULT_SIZE));

@@ -1354,13 +1354,7 @@ fn build(
         },
     });
     if common.preview {
-        let title = common.preview_title.clone().unwrap_or_else(|| {
-            std::fs::canonicalize(&common.out)
-                .unwrap_or(common.out.clone())
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        });
+        let title = crate::preview_title(common);
         out.add("preview.png", preview(&title, &region_ids, &meshes, &solids));
         report["preview"] = json!("preview.png");
     }
