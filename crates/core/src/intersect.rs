@@ -16,6 +16,7 @@
 //! are the mesh's own structure, not intersections, so the narrow phase asks, for such pairs,
 //! whether the triangles meet anywhere *else* (see [`pair_intersects`]).
 
+use crate::bounds::Aabb;
 use crate::mesh::TriMesh;
 use glam::DVec3;
 use robust::{Coord, Coord3D};
@@ -76,45 +77,6 @@ fn repeats_index(t: &[u32; 3]) -> bool {
 // ---------------------------------------------------------------------------------------------
 // Broad phase: a bounding-volume hierarchy over triangle boxes.
 // ---------------------------------------------------------------------------------------------
-
-/// Closed axis-aligned box. The bounds are exact minima and maxima of input coordinates and the
-/// overlap test compares them with `<=`, so boxes of triangles that merely touch still overlap
-/// and the broad phase never drops a touching pair.
-#[derive(Clone, Copy, Debug)]
-struct Aabb {
-    lo: DVec3,
-    hi: DVec3,
-}
-
-impl Aabb {
-    fn of(points: &[DVec3]) -> Aabb {
-        let mut b = Aabb { lo: points[0], hi: points[0] };
-        for p in &points[1..] {
-            b.lo = b.lo.min(*p);
-            b.hi = b.hi.max(*p);
-        }
-        b
-    }
-
-    fn union(self, o: Aabb) -> Aabb {
-        Aabb { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
-    }
-
-    /// Sum of the side lengths: a size measure that only orders nodes for splitting.
-    fn extent_sum(&self) -> f64 {
-        let d = self.hi - self.lo;
-        d.x + d.y + d.z
-    }
-
-    fn overlaps(&self, o: &Aabb) -> bool {
-        self.lo.x <= o.hi.x
-            && o.lo.x <= self.hi.x
-            && self.lo.y <= o.hi.y
-            && o.lo.y <= self.hi.y
-            && self.lo.z <= o.hi.z
-            && o.lo.z <= self.hi.z
-    }
-}
 
 /// Leaves hold at most this many triangles: small enough that a leaf rarely holds a box the
 /// query misses, large enough that the tree stays shallow and cache friendly.

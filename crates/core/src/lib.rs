@@ -4,6 +4,7 @@
 //! Architecture invariant: this crate knows nothing of centerlines, sweeps or files. It is pure
 //! data and checks, so every other crate may depend on it and it depends on none of them.
 
+pub mod bounds;
 pub mod check;
 pub mod intersect;
 pub mod mesh;

@@ -8,38 +8,9 @@
 //! every step is a parallel sort or a parallel map. A median-split tree built top-down queried
 //! about as fast but took longer to build than the whole narrow phase on 256 x 256 tubes.
 
+pub use aneumesh_core::bounds::Aabb;
 use glam::DVec3;
 use rayon::prelude::*;
-
-#[derive(Clone, Copy, Debug)]
-pub struct Aabb {
-    pub lo: DVec3,
-    pub hi: DVec3,
-}
-
-impl Aabb {
-    pub fn of(points: &[DVec3]) -> Aabb {
-        let mut b = Aabb { lo: points[0], hi: points[0] };
-        for p in &points[1..] {
-            b.lo = b.lo.min(*p);
-            b.hi = b.hi.max(*p);
-        }
-        b
-    }
-
-    pub fn union(self, o: Aabb) -> Aabb {
-        Aabb { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
-    }
-
-    pub fn overlaps(&self, o: &Aabb) -> bool {
-        self.lo.x <= o.hi.x
-            && o.lo.x <= self.hi.x
-            && self.lo.y <= o.hi.y
-            && o.lo.y <= self.hi.y
-            && self.lo.z <= o.hi.z
-            && o.lo.z <= self.hi.z
-    }
-}
 
 /// Leaves hold at most this many triangles.
 const LEAF_SIZE: usize = 4;
