@@ -16,24 +16,11 @@ use sweep::{build_model, Interp, LayerStack, Loft, Model, Resolution, Shape, Sta
 use tetmesh::{mesh_volume, Element, VolumeOptions};
 
 mod common;
-use common::{check_hexes, check_tets};
+use common::{arch_points, check_hexes, check_tets};
 use tetmesh::quality::{quality, Thresholds};
 
 const ARCH_RADII: [f64; 4] = [12.0, 12.5, 13.0, 13.5];
 const ARCH_LAYERS: [Region; 4] = [Region::Lumen, Region::Intima, Region::Media, Region::Adventitia];
-
-/// Centerline points of the arch: 25 on a half circle of radius 30 in the xz plane, from the
-/// origin (tangent +z) over to (60, 0, 0) (tangent -z), with `legs` extra points 5 mm apart on
-/// straight legs before and after it.
-fn arch_points(legs: usize) -> Vec<DVec3> {
-    let mut pts: Vec<DVec3> = (1..=legs).rev().map(|i| DVec3::new(0.0, 0.0, -5.0 * i as f64)).collect();
-    pts.extend((0..=24).map(|i| {
-        let a = PI * i as f64 / 24.0;
-        DVec3::new(30.0 * (1.0 - a.cos()), 0.0, 30.0 * a.sin())
-    }));
-    pts.extend((1..=legs).map(|i| DVec3::new(60.0, 0.0, -5.0 * i as f64)));
-    pts
-}
 
 /// The arch as manual sections (what `aneumesh sections` builds from data/sections/arch.json
 /// when `legs` is 0), every station with the same radii.

@@ -17,7 +17,7 @@ use tetmesh::mesher::tet10_valid;
 use tetmesh::{mesh_volume, Element, VolumeOptions};
 
 mod common;
-use common::{check_hexes, check_tets};
+use common::{arch_points, check_hexes, check_tets};
 
 fn tol() -> Tolerances {
     Tolerances::default()
@@ -382,12 +382,7 @@ fn patient_crescent_keeps_the_measured_lumen_area() {
 /// The aortic arch of curved.rs (a half circle of 30 mm radius of curvature) with elliptic
 /// sections whose long axis (10 mm) lies along the binormal, out of the bend's plane.
 fn elliptic_arch(rotation: f64, a: f64) -> Result<(Loft, Model), SweepError> {
-    let pts: Vec<DVec3> = (0..=24)
-        .map(|i| {
-            let t = PI * i as f64 / 24.0;
-            DVec3::new(30.0 * (1.0 - t.cos()), 0.0, 30.0 * t.sin())
-        })
-        .collect();
+    let pts = arch_points(0);
     let e = Shape::Ellipse { a, b: 7.0, rotation };
     let input: Vec<SectionInput> = pts
         .into_iter()

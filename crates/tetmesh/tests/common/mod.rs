@@ -4,7 +4,9 @@
 
 use aneumesh_core::volume::tet_volume;
 use aneumesh_core::{CellKind, FaceTag, VolumeMesh};
+use glam::DVec3;
 use std::collections::HashMap;
+use std::f64::consts::PI;
 use sweep::Model;
 use tetmesh::quality::{quality, Thresholds};
 
@@ -138,4 +140,17 @@ pub fn check_hexes(model: &Model, m: &VolumeMesh) {
         let surf = model.region_mesh(i).0.signed_volume();
         assert!((r.volume - surf).abs() < 1e-3 * surf, "region {}: cells {} vs surface {surf}", r.region, r.volume);
     }
+}
+
+/// Centerline points of the arch: 25 on a half circle of radius 30 in the xz plane, from the
+/// origin (tangent +z) over to (60, 0, 0) (tangent -z), with `legs` extra points 5 mm apart on
+/// straight legs before and after it.
+pub fn arch_points(legs: usize) -> Vec<DVec3> {
+    let mut pts: Vec<DVec3> = (1..=legs).rev().map(|i| DVec3::new(0.0, 0.0, -5.0 * i as f64)).collect();
+    pts.extend((0..=24).map(|i| {
+        let a = PI * i as f64 / 24.0;
+        DVec3::new(30.0 * (1.0 - a.cos()), 0.0, 30.0 * a.sin())
+    }));
+    pts.extend((1..=legs).map(|i| DVec3::new(60.0, 0.0, -5.0 * i as f64)));
+    pts
 }
