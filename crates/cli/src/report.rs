@@ -207,8 +207,9 @@ fn loft_section(case: &Case, model: &Model) -> Value {
     // A round loft is the same at every angle; another is checked on 16 rays.
     let angles: Vec<f64> =
         if loft.is_round() { vec![0.0] } else { (0..16).map(|j| std::f64::consts::TAU * j as f64 / 16.0).collect() };
-    // radii_at builds the interpolants of its angle, so evaluate each (s, angle) once.
-    let at_s = |s: f64| -> Vec<Vec<f64>> { angles.iter().map(|&a| loft.radii_at(s, a)).collect() };
+    // The interpolants of those rays, built once (the table's angle j is 2 pi j / 16).
+    let table = loft.table(16);
+    let at_s = |s: f64| -> Vec<Vec<f64>> { (0..angles.len()).map(|j| table.radii(s, j)).collect() };
     let stations: Vec<Vec<Vec<f64>>> = loft.stations.iter().map(|st| at_s(st.s)).collect();
     let between: Vec<Vec<(f64, Vec<Vec<f64>>)>> = loft
         .stations
