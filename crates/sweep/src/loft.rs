@@ -194,23 +194,13 @@ impl Loft {
     }
 
     /// Radii of all boundaries at s, from the lumen outwards, at angle 0 (at every angle for
-    /// a round loft; `radii_at` for another angle).
+    /// a round loft; `table` for other angles).
     pub fn radii(&self, s: f64) -> Vec<f64> {
         stack_radii(&self.outer, &self.thickness, s)
     }
 
     pub fn radius(&self, s: f64, b: usize) -> f64 {
         self.radii(s)[b]
-    }
-
-    /// Radii of all boundaries at arc length s and section angle theta. For a non-round loft
-    /// this builds the interpolants at theta; the sampler uses an `AngleTable` instead.
-    pub fn radii_at(&self, s: f64, theta: f64) -> Vec<f64> {
-        if self.round {
-            return self.radii(s);
-        }
-        let (outer, thickness) = interpolants_at(&self.stations, self.interp, theta);
-        stack_radii(&outer, &thickness, s)
     }
 
     /// The loft's interpolants on the angles 2 pi j / n (one angle when round).
