@@ -755,7 +755,7 @@ def main(argv=None) -> int:
         binary = Path(args.bin)
         if not binary.is_file():
             print(f"bench-peers: aneumesh binary not found at {binary}; build it with "
-                  "`cargo build --release -p aneumesh` or pass --gmsh-only", file=sys.stderr)
+                  "`cargo build --release -p aneumesh-cli` or pass --gmsh-only", file=sys.stderr)
             return 1
         parts_needing_gmsh = {"surface", "volume"}
     else:

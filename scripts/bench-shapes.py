@@ -9,7 +9,7 @@ the circular straight case ("circular"), which is what the shapes must not be sl
 shaped sections samples are compared with their circular twins (same stations, circles of the
 same areas), which share their size and curvature.
 
-Run:   cargo build --release -p aneumesh && python3 scripts/bench-shapes.py [--repeats N] [--json FILE]
+Run:   cargo build --release -p aneumesh-cli && python3 scripts/bench-shapes.py [--repeats N] [--json FILE]
 """
 
 from __future__ import annotations

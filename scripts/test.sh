@@ -18,8 +18,8 @@ step() { printf '\n==> %s\n' "$*" >&2; }
 step "Python environment (.venv)"
 bash scripts/setup-venv.sh
 
-step "cargo build --release -p aneumesh"
-cargo build --release -p aneumesh
+step "cargo build --release -p aneumesh-cli"
+cargo build --release -p aneumesh-cli
 
 # The Rust tests run in release, not debug. Step 2 has already compiled every dependency with
 # the release profile, so `cargo test --release` only adds the test harnesses of our own

@@ -48,7 +48,7 @@ def caps(region_id: int) -> set[int]:
 def binary() -> Path:
     path = Path(os.environ.get("ANEUMESH_BIN", ROOT / "target" / "release" / "aneumesh"))
     assert path.is_file(), (
-        f"aneumesh binary not found at {path}: build it with `cargo build --release -p aneumesh` "
+        f"aneumesh binary not found at {path}: build it with `cargo build --release -p aneumesh-cli` "
         "or point ANEUMESH_BIN at it"
     )
     return path

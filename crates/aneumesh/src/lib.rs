@@ -1,0 +1,1 @@
+//! aneumesh library (being built).
