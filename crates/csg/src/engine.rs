@@ -174,6 +174,9 @@ fn build_pool(a: &Prepared, b: &Prepared, pairs: &[PairOut]) -> Pool {
     Pool { pos, in_a, in_b, na, nb, bmap, keys, key_ids }
 }
 
+/// A coplanar partner: (triangle of this input, triangle of the other, orientation sign).
+type Partner = (u32, u32, i8);
+
 /// One input's side of the work: which of its triangles are retriangulated and how.
 struct Side {
     /// For each input triangle, the index into `retri` or `u32::MAX` when untouched.
@@ -183,9 +186,8 @@ struct Side {
     node_start: Vec<u32>,
     nodes: Vec<[u32; 3]>,
     node_src: Vec<u32>,
-    /// Coplanar partners: (triangle of this input, triangle of the other, orientation sign),
-    /// sorted.
-    partners: Vec<(u32, u32, i8)>,
+    /// Coplanar partners, sorted.
+    partners: Vec<Partner>,
 }
 
 enum Item {
@@ -196,7 +198,7 @@ enum Item {
 
 /// Step 4: retriangulates every triangle of one input that has points on it, in parallel, with
 /// results in triangle order.
-fn make_works(p: &Prepared, pool: &Pool, pairs: &[PairOut], is_a: bool) -> (Vec<(u32, Work)>, Vec<(u32, u32, i8)>) {
+fn make_works(p: &Prepared, pool: &Pool, pairs: &[PairOut], is_a: bool) -> (Vec<(u32, Work)>, Vec<Partner>) {
     let map = |v: u32| if is_a { v } else { pool.bmap[v as usize] };
     let mut items: Vec<(u32, Item)> = Vec::new();
     for (k, &id) in pool.keys.iter().zip(&pool.key_ids) {
@@ -369,7 +371,7 @@ fn build_side(
     p: &Prepared,
     pool: &Pool,
     works: Vec<(u32, Work)>,
-    partners: Vec<(u32, u32, i8)>,
+    partners: Vec<Partner>,
     is_a: bool,
 ) -> Result<Side, CsgError> {
     let map = |v: u32| if is_a { v } else { pool.bmap[v as usize] };
@@ -888,10 +890,10 @@ fn split_pinches(tris: &mut [[u32; 3]], prov: &[Source], pos: &mut Vec<DVec3>, o
     // For each marked point, the first fan (lowest corner) keeps the id, others get copies.
     let mut corners_of: Vec<(u32, u32, u32)> = Vec::new();
     for (t, tri) in tris.iter().enumerate() {
-        for k in 0..3 {
-            if marked(tri[k]) {
+        for (k, &v) in tri.iter().enumerate() {
+            if marked(v) {
                 let c = corner(t as u32, k as u8);
-                corners_of.push((tri[k], dsu.find(c), c));
+                corners_of.push((v, dsu.find(c), c));
             }
         }
     }

@@ -99,19 +99,18 @@ pub fn all_pairs(a: &Prepared, b: &Prepared, tol: f64) -> Vec<PairOut> {
                     // A pair that meets in one point contributes only that point's name, so
                     // once per triangle of A is enough: the fans of two caps sharing a centre
                     // touch there in every pair of their triangles.
-                    Some(Contact::Point(k)) => {
-                        if !seen.contains(&k) {
-                            seen.push(k);
-                            out.push(PairOut {
-                                ta,
-                                tb,
-                                points: vec![k],
-                                seg_a: Vec::new(),
-                                seg_b: Vec::new(),
-                                coplanar: 0,
-                            });
-                        }
+                    Some(Contact::Point(k)) if !seen.contains(&k) => {
+                        seen.push(k);
+                        out.push(PairOut {
+                            ta,
+                            tb,
+                            points: vec![k],
+                            seg_a: Vec::new(),
+                            seg_b: Vec::new(),
+                            coplanar: 0,
+                        });
                     }
+                    Some(Contact::Point(_)) => {}
                 }
             }
             out

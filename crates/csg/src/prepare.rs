@@ -64,9 +64,9 @@ impl TriGeom {
 
     /// The sign of `predicates::orient3(p[0], p[1], p[2], q)` (positive below the plane), snapped
     /// to zero when `q` lies within `tol` of the triangle's plane. By a comparison when the
-    /// triangle lies in an axis plane (orient3 is -n.(q - p[0]), and n = n_k e_k there); else by
-    /// the rounded normal with an error bound, falling back to the exact predicate only when the
-    /// rounded value cannot decide (see `snapped_sign`).
+    /// triangle lies in an axis plane (orient3 is `-n.(q - p[0])`, and `n = n_k e_k` there); else
+    /// by the rounded normal with an error bound, falling back to the exact predicate only when
+    /// the rounded value cannot decide (see `snapped_sign`).
     pub fn side(&self, q: DVec3, tol: f64) -> i8 {
         use crate::predicates::{orient3_value, sign, snapped_sign};
         match self.flat {
@@ -236,7 +236,8 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
     // (p0 - o) . ((p1 - o) x (p2 - o)) equals (p0 - o) . n.
     let o = mesh.positions[mesh.triangles[0][0] as usize];
     let volume: f64 = tris.par_iter().map(|t| (t.p[0] - o).dot(t.n)).sum::<f64>() / 6.0;
-    if !(volume > 0.0) {
+    // NaN (a non-finite sum) is rejected too.
+    if volume.is_nan() || volume <= 0.0 {
         return Err(invalid(format!("enclosed volume {volume} is not positive: normals point inwards")));
     }
     let boxes = tris.par_iter().map(|t| Aabb::of(&t.p)).collect();
