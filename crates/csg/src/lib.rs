@@ -5,11 +5,12 @@
 //! 1. **Validate** both inputs: finite coordinates, closed, edge- and vertex-manifold, outward
 //!    oriented, no zero-area triangles (the checks of `aneumesh_core::check_closed_oriented`,
 //!    done on a counting-sorted edge list that also gives the topology, with an exact
-//!    collinearity test), and build each one's edge topology ([`prepare`]).
+//!    collinearity test), and build each one's edge topology (module `prepare`).
 //! 2. **Broad phase**: a bounding-volume hierarchy over B's triangles, queried in parallel by
 //!    each triangle of A; candidates are sorted so nothing downstream depends on threads.
-//! 3. **Narrow phase** ([`narrow`]): each candidate pair is decided with orientation predicates
-//!    that are exact (the `robust` crate, [`predicates`]) except within the snap distance
+//! 3. **Narrow phase** (module `narrow`): each candidate pair is decided with orientation
+//!    predicates that are exact (the `robust` crate, module `predicates`; [`orient3`] is the one
+//!    exported for checking results) except within the snap distance
 //!    ([`merge_distance`], that is `aneumesh_core::Tolerances::boolean_snap`, times the inputs' size), where they are zero: a vertex within it of a
 //!    plane, an edge line or a vertex of the other input lies on it, and two triangles whose
 //!    corners all lie on each other's planes are coplanar. Faces that coincide only up to
@@ -20,7 +21,7 @@
 //!    adjacent triangles share the very same point; its coordinates are computed once from the
 //!    name, in f64. Coplanar pairs (the shared end caps of nested tubes) are decided in 2D in
 //!    their common plane and record whether their normals agree.
-//! 4. **Retriangulation** ([`retri`]): every triangle with points on it is split by spade's
+//! 4. **Retriangulation** (module `retri`): every triangle with points on it is split by spade's
 //!    constrained Delaunay triangulation in its dominant-axis projection, with its edges (and the
 //!    points on them, in one canonical order) and its intersection segments as constraints.
 //! 5. **Classification**: pieces lying on a coplanar triangle of the other input are recognised
@@ -46,16 +47,25 @@
 //! rather than returning a broken mesh.
 //!
 //! **Architecture invariant:** depends on `aneumesh-core` only; never reads files.
+//!
+//! # What this crate exports
+//!
+//! The pipeline's stages are private modules; callers get [`boolean`] and [`cut`] with their
+//! types ([`Op`], [`Boolean`], [`Source`], [`CsgError`]), the tolerance [`merge_distance`], and
+//! the exact predicate [`orient3`] (so a test can check an output corner against its source
+//! triangle's plane with the very sign the boolean decides by). [`shapes`] holds test solids for
+//! the crate's integration tests and benchmark example; it is not part of the boolean.
 
 mod bvh;
 mod engine;
-pub mod narrow;
-pub mod predicates;
-pub mod prepare;
-pub mod retri;
+mod narrow;
+mod predicates;
+mod prepare;
+mod retri;
 pub mod shapes;
 
 pub use engine::merge_distance;
+pub use predicates::orient3;
 
 use aneumesh_core::TriMesh;
 use glam::DVec3;

@@ -22,7 +22,9 @@ pub fn orient3_value(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
     robust::orient3d(c3(a), c3(b), c3(c), c3(d))
 }
 
-/// Sign (-1, 0, 1) of [`orient3_value`].
+/// The exact sign (-1, 0, 1) of `robust::orient3d(a, b, c, d)` (see `orient3_value`): 1 when
+/// `d` lies below the plane of `a b c`, that is on the side opposite to the normal
+/// `(b - a) x (c - a)`; 0 exactly when the four points are coplanar.
 pub fn orient3(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> i8 {
     sign(orient3_value(a, b, c, d))
 }

@@ -3,8 +3,7 @@
 
 use aneumesh_core::intersect::find_self_intersections;
 use aneumesh_core::{check_closed_oriented, TriMesh};
-use csg::predicates::orient3;
-use csg::{boolean, Boolean, Op};
+use csg::{boolean, orient3, Boolean, Op};
 use glam::DVec3;
 
 pub fn rel(a: f64, b: f64) -> f64 {
