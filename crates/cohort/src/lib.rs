@@ -38,7 +38,7 @@
 //! | `parameters` | name to distribution, in the order the manifest's columns take | none |
 //! | `table` | path of a CSV of explicit cases, relative to the spec; replaces `parameters` and `design` | none |
 //! | `base` | patient mode: `{"centerline": path, "wall_area": path, "lumen_area": path, "normal": "tangent" or "z"}`, paths relative to the spec | required in patient mode |
-//! | `outputs` | per case: `formats` (stl, obj, vtk, vtp; with a volume also msh, msh22, vtu, inp), `volume` (tet4, tet10, hex8 or null), `edge_length` [mm], `segments`, `regions` (layered, wall, aneupy), `preview`, `binary` (binary volume formats), `wall_layers` | the tool's defaults |
+//! | `outputs` | per case: `formats` (stl, obj, vtk, vtp; with a volume also msh, msh22, vtu, inp), `volume` (tet4, tet10, hex8 or null), `edge_length` (mm), `segments`, `regions` (layered, wall, aneupy), `preview`, `binary` (binary volume formats), `wall_layers` | the tool's defaults |
 //!
 //! A distribution is a number (the same value in every case), `{"uniform": [lo, hi]}`, or
 //! `{"normal": {"mean": m, "sd": s, "min": a, "max": b}}`, the normal truncated exactly to
@@ -46,7 +46,7 @@
 //!
 //! Parameter names: idealized `length`, `radius_nondilated`, `radius_dilated`,
 //! `wall_thickness_intima`, `wall_thickness_media`, `wall_thickness_adventitia`,
-//! `wall_thickness_ILT`, `x_shift`, `y_shift` [mm]; patient `wall_thickness` [mm],
+//! `wall_thickness_ILT`, `x_shift`, `y_shift` (mm); patient `wall_thickness` (mm),
 //! `wall_area_scale`, `lumen_area_scale` (factors on the measured areas) and `smooth` (control
 //! points of the smoothing spline: a whole number of at least 4; `uniform` draws whole numbers
 //! lo..=hi). A parameter the spec does not give takes the tool's default (the CLI applies it).

@@ -176,7 +176,7 @@ pub struct Outputs {
     /// Formats in the order given, lower case, without repeats; empty: the tool's default.
     pub formats: Vec<String>,
     pub volume: Option<VolumeKind>,
-    /// Target edge length [mm].
+    /// Target edge length in mm.
     pub edge_length: Option<f64>,
     /// Segments around.
     pub segments: Option<usize>,
