@@ -14,7 +14,7 @@
 //! Topology matters as well as geometry: two triangles of a mesh that share a vertex index
 //! always meet at that vertex, and two that share an edge always meet along it. Those contacts
 //! are the mesh's own structure, not intersections, so the narrow phase asks, for such pairs,
-//! whether the triangles meet anywhere *else* (see [`pair_intersects`]).
+//! whether the triangles meet anywhere *else* (see the private `pair_intersects`).
 
 use crate::bounds::Aabb;
 use crate::mesh::TriMesh;
