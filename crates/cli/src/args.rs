@@ -1,7 +1,15 @@
 //! Command-line arguments. Every length is in millimetres.
 
+use aneumesh::{Element, Error, Format, FrameMode, Interp, ModelRequest, Named, Options, RegionSet, Request};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// A clap parser for one of the library's named choices (the same spellings everywhere).
+fn choice<T: Named + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    PossibleValuesParser::new(T::NAMES.iter().map(|(n, _)| *n))
+        .map(|s| T::NAMES.iter().find(|(n, _)| *n == s).map_or(T::NAMES[0].1, |(_, v)| *v))
+}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -156,9 +164,11 @@ pub struct IdealizedArgs {
     pub sac_ellipse_angle: Option<f64>,
     #[command(flatten)]
     pub crescent: CrescentArgs,
-    /// Which regions to write.
-    #[arg(long, value_enum, default_value_t = RegionsArg::Layered)]
-    pub regions: RegionsArg,
+    /// Which regions to write: layered (lumen, ilt, intima, media, adventitia), wall (lumen, ilt,
+    /// wall) or aneupy (AneuPy's solids: aneurysm_fluid, aneurysm_intima_ILT, media_solid,
+    /// adventitia_solid).
+    #[arg(long, value_parser = choice::<RegionSet>(), default_value = "layered")]
+    pub regions: RegionSet,
     #[command(flatten)]
     pub common: Common,
 }
@@ -195,8 +205,8 @@ pub struct PatientArgs {
     #[arg(long = "lumen-area", alias = "lumen_area_file", value_name = "FILE")]
     pub lumen_area: PathBuf,
     /// Section orientation: perpendicular to the centerline (rotation-minimising frame) or horizontal (AneuPy's default).
-    #[arg(long, value_enum, default_value_t = NormalArg::Tangent)]
-    pub normal: NormalArg,
+    #[arg(long, value_parser = choice::<FrameMode>(), default_value = "tangent")]
+    pub normal: FrameMode,
     /// Wall thickness inside the measured outer wall [mm]; without it the model is lumen + thrombus.
     #[arg(long = "wall-thickness", allow_negative_numbers = true)]
     pub wall_thickness: Option<f64>,
@@ -224,12 +234,12 @@ pub struct Common {
     /// With --volume: msh (Gmsh 4.1), msh22 (Gmsh 2.2), vtu (mesh.vtu plus one mesh_<face>.vtp
     /// per tagged face), inp (Abaqus), vtk (legacy volume), and stl, obj, vtp for the region
     /// surfaces too (default: msh,vtu).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = choice::<Format>())]
     pub formats: Option<Vec<Format>>,
     /// Build a conforming volume mesh of all regions: linear tets, quadratic tets (mid-edge
     /// nodes on the true surfaces) or hexahedra (wedges where the grid closes).
-    #[arg(long, value_enum)]
-    pub volume: Option<VolumeArg>,
+    #[arg(long, value_parser = choice::<Element>())]
+    pub volume: Option<Element>,
     /// Elements through the thickness of each wall layer.
     #[arg(long, default_value_t = 2)]
     pub wall_layers: usize,
@@ -274,8 +284,8 @@ pub struct Common {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub ilt_cutoff: f64,
     /// Interpolation of sections between stations: shape-preserving C1 (no overshoot) or C2 natural cubic.
-    #[arg(long, value_enum, default_value_t = InterpArg::Pchip)]
-    pub interp: InterpArg,
+    #[arg(long, value_parser = choice::<Interp>(), default_value = "pchip")]
+    pub interp: Interp,
     /// Worker threads (default: all cores). Output is identical for any count.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -288,62 +298,6 @@ pub struct Common {
     /// Title of the preview (default: the output folder's name).
     #[arg(long)]
     pub preview_title: Option<String>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    Stl,
-    Obj,
-    Vtk,
-    Vtp,
-    Msh,
-    Msh22,
-    Vtu,
-    Inp,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum VolumeArg {
-    Tet4,
-    Tet10,
-    Hex8,
-}
-
-impl std::fmt::Display for Format {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Format::Stl => "stl",
-            Format::Obj => "obj",
-            Format::Vtk => "vtk",
-            Format::Vtp => "vtp",
-            Format::Msh => "msh",
-            Format::Msh22 => "msh22",
-            Format::Vtu => "vtu",
-            Format::Inp => "inp",
-        })
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum RegionsArg {
-    /// lumen, ilt, intima, media, adventitia
-    Layered,
-    /// lumen, ilt, wall
-    Wall,
-    /// AneuPy's solids: aneurysm_fluid, aneurysm_intima_ILT, media_solid, adventitia_solid
-    Aneupy,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum NormalArg {
-    Tangent,
-    Z,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum InterpArg {
-    Pchip,
-    C2,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -398,4 +352,110 @@ pub struct CutArgs {
     pub normal: String,
     #[command(flatten)]
     pub output: CsgOutArgs,
+}
+
+/// The request of a single-run subcommand (idealized, sections, patient), with its common
+/// flags (for `--out` and `--verbose`). Input files are read here.
+pub fn request(c: &Command) -> Result<(Request, &Common), Error> {
+    let (model, common) = match c {
+        Command::Idealized(a) => (ModelRequest::Idealized(idealized(a)?), &a.common),
+        Command::Sections(a) => {
+            let text = aneumesh::inputs::read_text(&a.config, "config")?;
+            (ModelRequest::Sections(aneumesh::Sections { label: a.config.display().to_string(), text }), &a.common)
+        }
+        Command::Patient(a) => (ModelRequest::Patient(patient(a)?), &a.common),
+        _ => return Err(Error::Input("not a single-run subcommand".into())),
+    };
+    Ok((Request { model, options: options(common) }, common))
+}
+
+fn idealized(a: &IdealizedArgs) -> Result<aneumesh::Idealized, Error> {
+    let mut m = aneumesh::Idealized {
+        length: a.length,
+        radius_nondilated: a.radius_nondilated,
+        radius_dilated: a.radius_dilated,
+        wall_thickness_intima: a.wall_thickness_intima,
+        wall_thickness_media: a.wall_thickness_media,
+        wall_thickness_adventitia: a.wall_thickness_adventitia,
+        wall_thickness_ilt: a.wall_thickness_ilt,
+        x_shift: a.x_shift,
+        y_shift: a.y_shift,
+        d_max: a.d_max,
+        l_aaa: a.l_aaa,
+        d_pn: a.d_pn,
+        d_dn: a.d_dn,
+        beta: a.beta,
+        gamma: a.gamma,
+        chi: a.chi,
+        sac_ellipticity: a.sac_ellipticity,
+        sac_ellipse_angle: a.sac_ellipse_angle,
+        ilt_angle: a.crescent.ilt_angle,
+        ilt_width: a.crescent.ilt_width,
+        regions: a.regions,
+    };
+    // Flags override the file, the file overrides AneuPy's defaults.
+    if let Some(p) = &a.config {
+        m.fill_from_aneupy_json(&aneumesh::inputs::read_text(p, "config")?, &p.display().to_string())?;
+    }
+    Ok(m)
+}
+
+fn patient(a: &PatientArgs) -> Result<aneumesh::Patient, Error> {
+    let label = |p: &Path| p.display().to_string();
+    let mut p = aneumesh::Patient::new(
+        aneumesh::inputs::read_points(&a.centerline, "centerline")?,
+        aneumesh::inputs::read_table(&a.wall_area, "wall_area")?,
+        aneumesh::inputs::read_table(&a.lumen_area, "lumen_area")?,
+        aneumesh::PatientSources {
+            centerline: label(&a.centerline),
+            wall_area: label(&a.wall_area),
+            lumen_area: label(&a.lumen_area),
+        },
+    );
+    p.normal = a.normal;
+    p.wall_thickness = a.wall_thickness;
+    p.smooth = a.smooth;
+    p.wall_area_scale = a.wall_area_scale;
+    p.lumen_area_scale = a.lumen_area_scale;
+    p.ilt_angle = a.crescent.ilt_angle;
+    p.ilt_width = a.crescent.ilt_width;
+    Ok(p)
+}
+
+/// The library's options from the common flags. A preview without a title is titled with the
+/// output folder's name.
+fn options(c: &Common) -> Options {
+    let preview_title = match (&c.preview_title, c.preview) {
+        (Some(t), _) => Some(t.clone()),
+        (None, true) => Some(
+            std::fs::canonicalize(&c.out)
+                .unwrap_or(c.out.clone())
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        ),
+        (None, false) => None,
+    };
+    Options {
+        formats: c.formats.clone(),
+        volume: c.volume,
+        wall_layers: c.wall_layers,
+        ilt_layers: c.ilt_layers,
+        bl_first_height: c.bl_first_height,
+        bl_growth: c.bl_growth,
+        bl_count: c.bl_count,
+        binary: c.binary,
+        stl_ascii: c.stl_ascii,
+        vtp_binary: c.vtp_binary,
+        edge_length: c.edge_length,
+        segments: c.segments,
+        chord_tol: c.chord_tol,
+        extend_inlet: c.extend_inlet,
+        extend_outlet: c.extend_outlet,
+        ilt_cutoff: c.ilt_cutoff,
+        interp: c.interp,
+        threads: c.threads,
+        preview: c.preview,
+        preview_title,
+    }
 }

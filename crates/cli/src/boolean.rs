@@ -5,7 +5,7 @@
 //! pieces of B 2, a cut's cap 3; the ASCII STL has one solid per id ("a", "b", "cap").
 
 use crate::args::{Command, CsgOutArgs, OpArg};
-use crate::Failure;
+use aneumesh::Error as Failure;
 use aneumesh_core::TriMesh;
 use aneumesh_io::{OutputSet, Surface};
 use csg::{CsgError, Op};
@@ -70,7 +70,7 @@ pub fn run(cmd: &Command) -> Result<(), Failure> {
         Command::Cut(a) => &a.output,
         _ => unreachable!("only boolean and cut reach here"),
     };
-    let pool = crate::thread_pool(out_args.threads)?;
+    let pool = aneumesh::thread_pool(out_args.threads)?;
     pool.install(|| run_in_pool(cmd, out_args))
 }
 

@@ -28,8 +28,13 @@
 //!    self-intersections with its volume and cap area (`check_rewrite`), and write the surfaces
 //!    and report.json.
 
-use crate::args::{Common, Format, VolumeArg};
-use crate::{add_surface, resolution, Failure};
+use crate::names::Named;
+use crate::pipeline::{add_surface, face_name, resolution, Build, RegionSurface};
+use crate::report::{
+    self, FaceReport, InterfaceReport, RegionReport, Report, ResolutionReport, SolidProfile, SolidReport,
+};
+use crate::request::Options;
+use crate::{Error, Result};
 use aneumesh_core::intersect::find_self_intersections;
 use aneumesh_core::{check_closed_oriented, FaceTag, Region, Tolerances, TriMesh};
 use aneumesh_io::{OutputSet, Surface};
@@ -101,7 +106,7 @@ impl Expr {
 }
 
 /// Parses `text` (the value of the field `field`) over the solid names `solids`.
-pub fn parse_expr(text: &str, solids: &[String], field: &str) -> Result<Expr, Failure> {
+pub fn parse_expr(text: &str, solids: &[String], field: &str) -> Result<Expr, Error> {
     let chars: Vec<char> = text.chars().collect();
     let mut p = Parser { chars: &chars, at: 0, solids, field, text };
     let e = p.expr()?;
@@ -133,19 +138,19 @@ impl Parser<'_> {
     }
 
     /// A syntax error saying what was expected where.
-    fn fail(&self, expected: &str) -> Failure {
+    fn fail(&self, expected: &str) -> Error {
         let place = match self.peek() {
             None => "at the end".to_string(),
             Some(c) => format!("at character {} ({c:?})", self.at + 1),
         };
-        Failure::Input(format!(
+        Error::Input(format!(
             "{} = {:?}: expected {expected} {place}; expressions combine solid names with + (union), - (difference), & (intersection) and parentheses",
             self.field, self.text
         ))
     }
 
     /// expr := term (op term)*, left-associative, one precedence for all three operators.
-    fn expr(&mut self) -> Result<Expr, Failure> {
+    fn expr(&mut self) -> Result<Expr, Error> {
         let mut e = self.term()?;
         loop {
             self.skip_space();
@@ -162,7 +167,7 @@ impl Parser<'_> {
     }
 
     /// term := name | "(" expr ")".
-    fn term(&mut self) -> Result<Expr, Failure> {
+    fn term(&mut self) -> Result<Expr, Error> {
         self.skip_space();
         match self.peek() {
             Some('(') => {
@@ -183,7 +188,7 @@ impl Parser<'_> {
                 let name: String = self.chars[start..self.at].iter().collect();
                 match self.solids.iter().position(|s| *s == name) {
                     Some(i) => Ok(Expr::Solid(i)),
-                    None => Err(Failure::Input(format!(
+                    None => Err(Error::Input(format!(
                         "{} = {:?}: unknown solid {name:?}; the solids are {}",
                         self.field,
                         self.text,
@@ -221,7 +226,7 @@ struct Solid {
 /// outer wall's count; then a wall built as `outer - lumen` is the same polyhedron as the
 /// layered wall of the same stations wherever their rings coincide (they do whenever the edge
 /// length, not the profile's curvature, sets the ring spacing).
-fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Result<Vec<Solid>, Failure> {
+fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Result<Vec<Solid>, Error> {
     let built = input
         .solids
         .iter()
@@ -236,7 +241,7 @@ fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Resul
                 .map_err(|e| prefix_input(e.into(), name))?;
             Ok((name.clone(), stations.len(), loft, stack))
         })
-        .collect::<Result<Vec<_>, Failure>>()?;
+        .collect::<Result<Vec<_>, Error>>()?;
     let mut res = *res;
     if res.segments.is_none() {
         let n = built.iter().map(|(_, _, loft, stack)| sweep::model::grid_size(loft, stack, &res).0).max();
@@ -271,17 +276,14 @@ fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Resul
             segments: model.segments,
             stations,
         });
-        first = first.checked_add(count).ok_or_else(|| Failure::Input("solids: too many triangles".into()))?;
+        first = first.checked_add(count).ok_or_else(|| Error::Input("solids: too many triangles".into()))?;
     }
     Ok(solids)
 }
 
 /// Names the solid in a sweep error, which names only the station.
-fn prefix_input(f: Failure, solid: &str) -> Failure {
-    match f {
-        Failure::Input(m) => Failure::Input(format!("solids.{solid}: {m}")),
-        Failure::Geometry(m) => Failure::Geometry(format!("solids.{solid}: {m}")),
-    }
+fn prefix_input(f: Error, solid: &str) -> Error {
+    f.prefixed(&format!("solids.{solid}"))
 }
 
 /// Evaluates expressions, each distinct subexpression once.
@@ -292,7 +294,7 @@ struct Evaluator<'a> {
 }
 
 impl Evaluator<'_> {
-    fn eval(&mut self, e: &Expr, field: &str) -> Result<TriMesh, Failure> {
+    fn eval(&mut self, e: &Expr, field: &str) -> Result<TriMesh, Error> {
         let key = e.text(&self.names);
         if let Some(m) = self.cache.get(&key) {
             return Ok(m.clone());
@@ -305,9 +307,9 @@ impl Evaluator<'_> {
                     .map_err(|err| match err {
                         CsgError::Invalid { input, problem } => {
                             let side = if input == "A" { a.text(&self.names) } else { b.text(&self.names) };
-                            Failure::Geometry(format!("{field}: {side} is not a closed solid: {problem}"))
+                            Error::Geometry(format!("{field}: {side} is not a closed solid: {problem}"))
                         }
-                        e => Failure::Geometry(format!("{field}: {key}: {e}")),
+                        e => Error::Geometry(format!("{field}: {key}: {e}")),
                     })?
                     .mesh
             }
@@ -322,11 +324,7 @@ impl Evaluator<'_> {
 /// left side of X as rewritten itself. `P & Q` is Q wherever Q lies inside P, and it is cut by
 /// the very boolean that cut X, so X's inner surface and Y's outer surface are the same
 /// triangles. Returns, per region, the expression and whether it was rewritten.
-fn conforming_expressions(
-    exprs: &[Expr],
-    eval: &mut Evaluator,
-    fields: &[String],
-) -> Result<Vec<(Expr, bool)>, Failure> {
+fn conforming_expressions(exprs: &[Expr], eval: &mut Evaluator, fields: &[String]) -> Result<Vec<(Expr, bool)>, Error> {
     let mut done: Vec<Option<(Expr, bool)>> = vec![None; exprs.len()];
     for y in 0..exprs.len() {
         let mut visiting = vec![false; exprs.len()];
@@ -342,7 +340,7 @@ fn resolve(
     fields: &[String],
     done: &mut Vec<Option<(Expr, bool)>>,
     visiting: &mut Vec<bool>,
-) -> Result<Expr, Failure> {
+) -> Result<Expr, Error> {
     if let Some((e, _)) = &done[y] {
         return Ok(e.clone());
     }
@@ -427,7 +425,7 @@ fn tag_regions(
     regions: &[Region],
     meshes: &mut [TriMesh],
     solids: &[Solid],
-) -> Result<(Vec<Interface>, Vec<String>), Failure> {
+) -> Result<(Vec<Interface>, Vec<String>), Error> {
     let source = |g: u32| {
         let s = solids.partition_point(|s| s.first <= g) - 1;
         (s, (g - solids[s].first) as usize)
@@ -515,7 +513,7 @@ fn tag_regions(
         tags.push(out);
     }
     if let Some((a, b)) = errors.first() {
-        return Err(Failure::Input(format!(
+        return Err(Error::Input(format!(
             "regions: {} and {} touch, and no face tag names that interface; regions meet as lumen | anything, ilt | intima, ilt | wall, intima | media, media | adventitia (from the lumen outwards)",
             a.name(),
             b.name()
@@ -1091,15 +1089,14 @@ fn triangulate_chain(m: &TriMesh, chain: &[u32], normal: DVec3, along: bool) -> 
 /// and free of self-intersections, with its volume and cap area (`before` and `after`, as
 /// (volume, cap area)) unchanged. The steps keep these by construction; checking keeps a bug
 /// from reaching a file.
-fn check_rewrite(m: &TriMesh, before: (f64, f64), after: (f64, f64), field: &str, step: &str) -> Result<(), Failure> {
-    check_closed_oriented(m)
-        .map_err(|e| Failure::Geometry(format!("{field}: not a closed solid after {step}: {e}")))?;
+fn check_rewrite(m: &TriMesh, before: (f64, f64), after: (f64, f64), field: &str, step: &str) -> Result<(), Error> {
+    check_closed_oriented(m).map_err(|e| Error::Geometry(format!("{field}: not a closed solid after {step}: {e}")))?;
     if let Some(&(a, b)) = find_self_intersections(m, 1).first() {
-        return Err(Failure::Geometry(format!("{field}: triangles {a} and {b} intersect after {step}")));
+        return Err(Error::Geometry(format!("{field}: triangles {a} and {b} intersect after {step}")));
     }
     let changed = |x: f64, y: f64| (x - y).abs() > SAME_SURFACE * y.abs();
     if changed(after.0, before.0) || changed(after.1, before.1) {
-        return Err(Failure::Geometry(format!(
+        return Err(Error::Geometry(format!(
             "{field}: volume {} and cap area {} became {} and {} after {step}",
             before.0, before.1, after.0, after.1
         )));
@@ -1136,47 +1133,40 @@ fn global_ids(meshes: &[TriMesh]) -> (Vec<Vec<u32>>, usize) {
     (ids, next as usize - 1)
 }
 
-/// The flags that mean nothing for boolean-built regions are refused, not ignored.
-fn check_flags(c: &Common) -> Result<(), Failure> {
-    if let Some(v) = c.volume {
-        let kind = match v {
-            VolumeArg::Tet4 => "tet4",
-            VolumeArg::Tet10 => "tet10",
-            VolumeArg::Hex8 => "hex8",
-        };
-        return Err(Failure::Input(format!(
+/// The options that mean nothing for boolean-built regions are refused, not ignored.
+fn check_options(o: &Options) -> Result<()> {
+    if let Some(v) = o.volume {
+        let kind = v.name();
+        return Err(Error::Input(format!(
             "volume = {kind}: a volume mesh cannot be built for regions made by booleans: aneumesh's mesher extrudes one cross-section template along a single loft (swept, structured), which regions combined from separate solids do not have. Write the surfaces and mesh them with a Delaunay mesher (TetGen, Gmsh), or give the layers as one loft (\"stations\" with several radii)"
         )));
     }
-    if c.extend_inlet != 0.0 || c.extend_outlet != 0.0 {
-        return Err(Failure::Input(format!(
+    if o.extend_inlet != 0.0 || o.extend_outlet != 0.0 {
+        return Err(Error::Input(format!(
             "extend_inlet = {}, extend_outlet = {}: flow extensions are sized by each loft's own lumen diameter, so the solids' ends would no longer line up; add the extension as stations of every solid instead",
-            c.extend_inlet, c.extend_outlet
+            o.extend_inlet, o.extend_outlet
         )));
     }
-    if c.ilt_cutoff != 0.0 {
-        return Err(Failure::Input(format!(
+    if o.ilt_cutoff != 0.0 {
+        return Err(Error::Input(format!(
             "ilt_cutoff = {}: solids have no thrombus layer to cut off; shape the thrombus solid instead",
-            c.ilt_cutoff
+            o.ilt_cutoff
         )));
     }
-    if let Some(f) =
-        c.formats.iter().flatten().find(|f| matches!(f, Format::Msh | Format::Msh22 | Format::Vtu | Format::Inp))
-    {
-        return Err(Failure::Input(format!(
+    if let Some(f) = o.formats.iter().flatten().find(|f| f.is_volume_only()) {
+        return Err(Error::Input(format!(
             "formats = {f}: regions made by booleans are written as surfaces only (stl, obj, vtk, vtp)"
         )));
     }
     Ok(())
 }
 
-/// Builds, checks and writes a sections case with solids.
-pub fn run(input: &SolidsInput, common: &Common, tol: &Tolerances) -> Result<(), Failure> {
-    let t0 = Instant::now();
-    check_flags(common)?;
+/// Builds and checks a sections case with solids (the steps of the module doc).
+pub fn build(input: &SolidsInput, o: &Options, tol: &Tolerances, t0: Instant) -> Result<Build> {
+    check_options(o)?;
     let names: Vec<String> = input.solids.iter().map(|(n, _)| n.clone()).collect();
     if let Some(n) = names.iter().find(|n| n.is_empty() || !n.chars().all(is_name_char)) {
-        return Err(Failure::Input(format!(
+        return Err(Error::Input(format!(
             "solids.{n}: a solid's name is letters, digits and underscores, so that expressions can name it"
         )));
     }
@@ -1188,41 +1178,65 @@ pub fn run(input: &SolidsInput, common: &Common, tol: &Tolerances) -> Result<(),
         .iter()
         .zip(&fields)
         .map(|((_, text), field)| parse_expr(text, &names, field))
-        .collect::<Result<Vec<_>, _>>()?;
-    let pool = crate::thread_pool(common.threads)?;
-    let res = resolution(common);
-    let out = pool.install(|| build(input, common, &res, tol, &names, &regions, &fields, &exprs, t0))?;
-    out.commit(&common.out).map_err(|e| Failure::Geometry(format!("writing {}: {e}", common.out.display())))?;
-    Ok(())
+        .collect::<Result<Vec<_>>>()?;
+    let res = resolution(o);
+    let solids = loft_solids(input, &res, tol)?;
+    let t_loft = t0.elapsed();
+    let built = combine(&solids, &names, &regions, &fields, &exprs, tol)?;
+    let t_caps = t0.elapsed();
+    let mut out = encode(input, o, &res, &solids, &names, &regions, &built)?;
+    let t_encode = t0.elapsed();
+    out.report.timings_ms = BTreeMap::from([
+        ("inputs_and_loft".to_string(), report::ms(t_loft)),
+        ("booleans".to_string(), report::ms(built.t_bool)),
+        ("caps".to_string(), report::ms(t_caps - t_loft - built.t_bool)),
+        ("encoding".to_string(), report::ms(t_encode - t_caps)),
+    ]);
+    if o.preview {
+        let title = o.preview_title.clone().unwrap_or_default();
+        let png = crate::preview::render(&title, &out.report, &out.surfaces, crate::preview::DEFAULT_SIZE);
+        out.files.add("preview.png", png);
+        out.report.preview = Some("preview.png".into());
+    }
+    out.files.add("report.json", out.report.to_json().into_bytes());
+    Ok(Build::new(out.report, out.surfaces, None, out.files))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn build(
-    input: &SolidsInput,
-    common: &Common,
-    res: &Resolution,
-    tol: &Tolerances,
+/// The regions after steps 3 to 7, with what the report says about them.
+struct Combined {
+    meshes: Vec<TriMesh>,
+    chosen: Vec<(Expr, bool)>,
+    interfaces: Vec<Interface>,
+    warnings: Vec<String>,
+    caps: Vec<Vec<CapPatch>>,
+    removed: Vec<usize>,
+    /// Elapsed when the booleans were done (the rest is cap clean-up).
+    t_bool: std::time::Duration,
+}
+
+/// Steps 3 to 7: conforming expressions, booleans, rim clean-up, tags, caps.
+fn combine(
+    solids: &[Solid],
     names: &[String],
     regions: &[(Region, String)],
     fields: &[String],
     exprs: &[Expr],
-    t0: Instant,
-) -> Result<OutputSet, Failure> {
-    let solids = loft_solids(input, res, tol)?;
-    let t_loft = t0.elapsed();
-    let mut eval = Evaluator { solids: &solids, names: names.to_vec(), cache: BTreeMap::new() };
+    tol: &Tolerances,
+) -> Result<Combined> {
+    let t0 = Instant::now();
+    let mut eval = Evaluator { solids, names: names.to_vec(), cache: BTreeMap::new() };
     let chosen = conforming_expressions(exprs, &mut eval, fields)?;
     let mut meshes = Vec::with_capacity(regions.len());
     for (i, (e, _)) in chosen.iter().enumerate() {
         let m = eval.eval(e, &fields[i])?;
         if m.triangles.is_empty() {
-            return Err(Failure::Input(format!(
+            return Err(Error::Input(format!(
                 "{} = {:?}: the region is empty (the solids do not overlap as the expression needs)",
                 fields[i], regions[i].1
             )));
         }
         // The booleans guarantee this; checking here keeps a bug from reaching a file.
-        check_closed_oriented(&m).map_err(|e| Failure::Geometry(format!("{}: not a closed solid: {e}", fields[i])))?;
+        check_closed_oriented(&m).map_err(|e| Error::Geometry(format!("{}: not a closed solid: {e}", fields[i])))?;
         meshes.push(m);
     }
     let t_bool = t0.elapsed();
@@ -1238,174 +1252,132 @@ fn build(
     };
     let tag_is_cap = |f: u32| matches!(FaceTag::from_id(f), Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)));
     let before: Vec<(f64, f64)> = meshes.iter().map(|m| measure(m, &source_is_cap)).collect();
-    let removed = remove_rim_splits(&mut meshes, &solids, tol);
+    let removed = remove_rim_splits(&mut meshes, solids, tol);
     for (i, m) in meshes.iter().enumerate() {
         check_rewrite(m, before[i], measure(m, &source_is_cap), &fields[i], "its rim splits were removed")?;
     }
     let sources: Vec<Vec<u32>> = meshes.iter().map(|m| m.face_ids.clone()).collect();
-    let (interfaces, warnings) = tag_regions(&region_ids, &mut meshes, &solids)?;
+    let (interfaces, warnings) = tag_regions(&region_ids, &mut meshes, solids)?;
     let mut caps = Vec::with_capacity(meshes.len());
     for (i, m) in meshes.iter_mut().enumerate() {
         let before = measure(m, &tag_is_cap);
-        caps.push(retriangulate_caps(m, &sources[i], &solids));
+        caps.push(retriangulate_caps(m, &sources[i], solids));
         check_rewrite(m, before, measure(m, &tag_is_cap), &fields[i], "its caps were retriangulated")?;
     }
-    let t_caps = t0.elapsed();
-    let (gids, pool_size) = global_ids(&meshes);
+    Ok(Combined { meshes, chosen, interfaces, warnings, caps, removed, t_bool })
+}
 
-    let formats: Vec<Format> =
-        common.formats.clone().unwrap_or_else(|| vec![Format::Stl, Format::Obj, Format::Vtk, Format::Vtp]);
-    let mut out = OutputSet::new();
-    let face_name = |id: u32| FaceTag::from_id(id).map(|t| t.name()).unwrap_or_else(|| format!("face_{id}"));
-    let mut region_json = Vec::new();
-    for (i, m) in meshes.iter().enumerate() {
-        let r = region_ids[i];
+/// The files, surfaces and report of the combined regions (timings and preview left to the
+/// caller).
+struct Encoded {
+    report: Report,
+    surfaces: Vec<RegionSurface>,
+    files: OutputSet,
+}
+
+fn encode(
+    input: &SolidsInput,
+    o: &Options,
+    res: &Resolution,
+    solids: &[Solid],
+    names: &[String],
+    regions: &[(Region, String)],
+    c: &Combined,
+) -> Result<Encoded> {
+    let (gids, pool_size) = global_ids(&c.meshes);
+    let formats = o.formats();
+    let mut files = OutputSet::new();
+    let mut region_reports = Vec::new();
+    let mut surfaces = Vec::new();
+    for (i, m) in c.meshes.iter().enumerate() {
+        let r = regions[i].0;
         let surface = Surface { name: r.name(), mesh: m, global_node_ids: &gids[i], face_name: &face_name };
-        let files = add_surface(&mut out, &surface, &formats, common, false);
-        let faces: Vec<Value> = m
-            .face_id_set()
-            .into_iter()
-            .map(|id| {
-                json!({
-                    "id": id,
-                    "name": face_name(id),
-                    "area": m.area_of(id),
-                    "triangles": m.face_ids.iter().filter(|&&f| f == id).count(),
-                })
-            })
-            .collect();
-        region_json.push(json!({
-            "name": r.name(),
-            "region": r.name(),
-            "id": r.id(),
-            "expression": regions[i].1,
-            "evaluated_as": chosen[i].0.text(names),
-            "rewritten_for_conformity": chosen[i].1,
-            "volume": m.signed_volume(),
-            "area": m.area(),
-            "triangles": m.triangles.len(),
-            "vertices": m.positions.len(),
-            "faces": faces,
-            "caps": caps[i].iter().map(CapPatch::json).collect::<Vec<_>>(),
-            "rim_splits_removed": removed[i],
-            "files": files,
-        }));
+        let written = add_surface(&mut files, &surface, &formats, o, false);
+        region_reports.push(RegionReport {
+            name: r.name().into(),
+            region: r.name().into(),
+            id: r.id(),
+            volume: m.signed_volume(),
+            loft_volume: None,
+            volume_error_relative: None,
+            area: m.area(),
+            triangles: m.triangles.len(),
+            vertices: m.positions.len(),
+            faces: FaceReport::all(m, &|id| Some(face_name(id))),
+            files: written,
+            expression: Some(regions[i].1.clone()),
+            evaluated_as: Some(c.chosen[i].0.text(names)),
+            rewritten_for_conformity: Some(c.chosen[i].1),
+            caps: Some(c.caps[i].iter().map(CapPatch::json).collect()),
+            rim_splits_removed: Some(c.removed[i]),
+        });
+        surfaces.push(RegionSurface {
+            name: r.name().into(),
+            region: r.name().into(),
+            mesh: m.clone(),
+            global_node_ids: gids[i].clone(),
+        });
     }
-    let t_encode = t0.elapsed();
-    let solids_json: Vec<Value> = solids
-        .iter()
-        .map(|s| {
-            let v = s.mesh.signed_volume();
-            json!({
-                "name": s.name,
-                "stations": s.stations,
-                "volume": v,
-                "loft_volume": s.loft_volume,
-                "volume_error_relative": (v - s.loft_volume) / s.loft_volume,
-                "triangles": s.mesh.triangles.len(),
-                "segments": s.segments,
-                "rings": s.rings.len(),
-            })
-        })
-        .collect();
-    let interfaces_json: Vec<Value> = interfaces
-        .iter()
-        .map(|f| {
-            json!({
-                "regions": [region_ids[f.regions.0].name(), region_ids[f.regions.1].name()],
-                "face": f.tag.name(),
-                "id": f.tag.id(),
-                "triangles": f.twins,
-                "unmatched_triangles": f.unmatched,
-                "conforming": f.unmatched == 0,
-            })
-        })
-        .collect();
-    let ms = |d: std::time::Duration| (d.as_secs_f64() * 1e6).round() / 1e3;
-    let mut report = json!({
-        "tool": "aneumesh",
-        "version": env!("CARGO_PKG_VERSION"),
-        "units": "mm",
-        "mode": "sections",
-        "inputs": {
+    let report = Report {
+        tool: "aneumesh".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        units: "mm".into(),
+        mode: "sections".into(),
+        inputs: json!({
             "config": input.config,
             "frame": if input.frame == FrameMode::FixedZ { "z" } else { "tangent" },
             "solids": names,
             "regions": regions.iter().map(|(r, e)| (r.name().to_string(), json!(e))).collect::<serde_json::Map<_, _>>(),
+        }),
+        resolution: ResolutionReport {
+            edge_length: res.edge_length,
+            segments: solids.first().map(|s| s.segments),
+            rings: None,
+            chord_tol: res.chord_tol,
+            interpolation: format!("{:?}", input.interp).to_lowercase(),
+            formats: formats.iter().map(|f| f.to_string()).collect(),
         },
-        "resolution": {
-            "edge_length": res.edge_length,
-            "segments": solids.first().map(|s| s.segments),
-            "chord_tol": res.chord_tol,
-            "interpolation": format!("{:?}", input.interp).to_lowercase(),
-            "formats": formats.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
-        },
-        "solids": solids_json,
-        "regions": region_json,
-        "total_volume": meshes.iter().map(|m| m.signed_volume()).sum::<f64>(),
-        "vertices_shared_pool": pool_size,
-        "interfaces": interfaces_json,
-        "warnings": warnings,
-        "timings_ms": {
-            "inputs_and_loft": ms(t_loft),
-            "booleans": ms(t_bool - t_loft),
-            "caps": ms(t_caps - t_bool),
-            "encoding": ms(t_encode - t_caps),
-        },
-    });
-    if common.preview {
-        let title = crate::preview_title(common);
-        out.add("preview.png", preview(&title, &region_ids, &meshes, &solids));
-        report["preview"] = json!("preview.png");
-    }
-    if common.verbose {
-        eprintln!("aneumesh: sections mode with {} solids, wrote {}", solids.len(), common.out.display());
-        for r in report["regions"].as_array().into_iter().flatten() {
-            eprintln!(
-                "  {:<12} = {:<28} volume {:>12.3} mm^3  {:>7} triangles",
-                r["name"].as_str().unwrap_or(""),
-                r["evaluated_as"].as_str().unwrap_or(""),
-                r["volume"].as_f64().unwrap_or(0.0),
-                r["triangles"].as_u64().unwrap_or(0)
-            );
-        }
-        for w in &warnings {
-            eprintln!("  warning: {w}");
-        }
-    }
-    let text = serde_json::to_string_pretty(&report).expect("report serialises") + "\n";
-    out.add("report.json", text.into_bytes());
-    Ok(out)
+        regions: region_reports,
+        total_volume: c.meshes.iter().map(|m| m.signed_volume()).sum(),
+        vertices_shared_pool: pool_size,
+        descriptors: None,
+        layers: None,
+        profile: None,
+        loft: None,
+        flow_extensions: None,
+        volume_mesh: None,
+        solids: Some(solids.iter().map(solid_report).collect()),
+        interfaces: Some(
+            c.interfaces
+                .iter()
+                .map(|f| InterfaceReport {
+                    regions: [regions[f.regions.0].0.name().into(), regions[f.regions.1].0.name().into()],
+                    face: f.tag.name(),
+                    id: f.tag.id(),
+                    triangles: f.twins,
+                    unmatched_triangles: f.unmatched,
+                    conforming: f.unmatched == 0,
+                })
+                .collect(),
+        ),
+        warnings: c.warnings.clone(),
+        preview: None,
+        timings_ms: BTreeMap::new(),
+    };
+    Ok(Encoded { report, surfaces, files })
 }
 
-/// The preview: the regions with the cutaway, and each solid's equivalent radius along its arc
-/// length as the profile plot.
-fn preview(title: &str, regions: &[Region], meshes: &[TriMesh], solids: &[Solid]) -> Vec<u8> {
-    let layers: Vec<aneumesh_render::Layer> = regions
-        .iter()
-        .zip(meshes)
-        .map(|(r, mesh)| aneumesh_render::Layer {
-            name: r.name(),
-            mesh,
-            color: aneumesh_render::region_color(r.name()),
-        })
-        .collect();
-    let n = solids.len().max(2) - 1;
-    let profiles: Vec<aneumesh_render::Profile> = solids
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let t = i as f64 / n as f64;
-            aneumesh_render::Profile {
-                name: &s.name,
-                color: [(220.0 * (1.0 - t) + 30.0 * t) as u8, 90, (40.0 * (1.0 - t) + 200.0 * t) as u8],
-                s: &s.rings,
-                r: &s.radii,
-            }
-        })
-        .collect();
-    let notes: Vec<String> =
-        regions.iter().zip(meshes).map(|(r, m)| format!("{} {:.1} mm3", r.name(), m.signed_volume())).collect();
-    let (w, h) = crate::preview::DEFAULT_SIZE;
-    aneumesh_render::preview(title, &layers, &profiles, &notes, w, h).to_png()
+fn solid_report(s: &Solid) -> SolidReport {
+    let v = s.mesh.signed_volume();
+    SolidReport {
+        name: s.name.clone(),
+        stations: s.stations,
+        volume: v,
+        loft_volume: s.loft_volume,
+        volume_error_relative: (v - s.loft_volume) / s.loft_volume,
+        triangles: s.mesh.triangles.len(),
+        segments: s.segments,
+        rings: s.rings.len(),
+        profile: SolidProfile { arc_length: s.rings.clone(), radii: s.radii.clone() },
+    }
 }

@@ -1,0 +1,136 @@
+//! Reading the files a request can name (the front ends' one shared reader), and the JSON form
+//! of each mode's fields (see [`crate::Request::from_json`]).
+
+use crate::request::{from_value, Idealized, ModelRequest, Patient, PatientSources, Sections};
+use crate::{Error, Result};
+use serde::Deserialize;
+use serde_json::Value;
+use std::path::Path;
+
+/// The text of the file `path`, the value of field `what`.
+pub fn read_text(path: &Path, what: &str) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| Error::Input(format!("{what} = {}: cannot be read: {e}", path.display())))
+}
+
+/// Centerline points (`x, y, z` per line, mm) from the file `path`.
+pub fn read_points(path: &Path, what: &str) -> Result<Vec<[f64; 3]>> {
+    parse_points(&read_text(path, what)?).map_err(|e| e.prefixed(&format!("{what} = {}", path.display())))
+}
+
+/// `length, area` rows (mm, mm^2) from the file `path`.
+pub fn read_table(path: &Path, what: &str) -> Result<Vec<[f64; 2]>> {
+    parse_table(&read_text(path, what)?).map_err(|e| e.prefixed(&format!("{what} = {}", path.display())))
+}
+
+/// Centerline points from text: one `x, y, z` per line (comma or whitespace separated, `#`
+/// comments).
+pub fn parse_points(text: &str) -> Result<Vec<[f64; 3]>> {
+    let pts = centerline::text::parse_points(text).map_err(|e| Error::Input(e.to_string()))?;
+    Ok(pts.into_iter().map(|p| p.to_array()).collect())
+}
+
+/// Two-column rows from text (`length, area` per line).
+pub fn parse_table(text: &str) -> Result<Vec<[f64; 2]>> {
+    let rows = centerline::text::parse_columns(text, 2).map_err(|e| Error::Input(e.to_string()))?;
+    Ok(rows.into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+type Fields = serde_json::Map<String, Value>;
+
+/// The model of a flat JSON request (everything but `mode` and the options).
+pub(crate) fn model_from_json(mode: &str, mut f: Fields) -> Result<ModelRequest> {
+    match mode {
+        "idealized" => {
+            let config = f.remove("config").or_else(|| f.remove("config_file"));
+            let mut m: Idealized = from_value(f.into(), "idealized")?;
+            if let Some(c) = config {
+                let path =
+                    c.as_str().ok_or_else(|| Error::Input(format!("config = {c}: give the path of AneuPy's JSON")))?;
+                m.fill_from_aneupy_json(&read_text(Path::new(path), "config")?, path)?;
+            }
+            Ok(ModelRequest::Idealized(m))
+        }
+        "sections" => {
+            let config = f
+                .remove("config")
+                .ok_or_else(|| Error::Input("config: missing; give the sections as an object or a path".into()))?;
+            if let Some(k) = f.keys().next() {
+                return Err(Error::Input(format!("sections: unknown field `{k}`; give `config` and options")));
+            }
+            Ok(ModelRequest::Sections(match config {
+                Value::String(path) => Sections { text: read_text(Path::new(&path), "config")?, label: path },
+                Value::Object(_) => Sections { label: "<dict>".into(), text: config.to_string() },
+                v => return Err(Error::Input(format!("config = {v}: give the sections as an object or a path"))),
+            }))
+        }
+        "patient" => patient_from_json(f).map(ModelRequest::Patient),
+        m => Err(Error::Input(format!("mode = {m:?}: use \"idealized\", \"sections\" or \"patient\""))),
+    }
+}
+
+/// `model` with the fields of `f` set or overridden.
+pub(crate) fn model_with_json(model: &ModelRequest, f: Fields) -> Result<ModelRequest> {
+    let mut base = match serde_json::to_value(model) {
+        Ok(Value::Object(mut m)) => match m.remove(model.mode()) {
+            Some(Value::Object(inner)) => inner,
+            _ => Fields::new(),
+        },
+        _ => Fields::new(),
+    };
+    match model {
+        ModelRequest::Sections(_) => model_from_json("sections", f),
+        ModelRequest::Idealized(_) => {
+            base.extend(f);
+            model_from_json("idealized", base)
+        }
+        ModelRequest::Patient(_) => {
+            base.extend(f);
+            model_from_json("patient", base)
+        }
+    }
+}
+
+/// Rows given inline or as a path.
+fn rows<T: serde::de::DeserializeOwned>(
+    v: Option<Value>,
+    what: &str,
+    n: usize,
+    read: fn(&Path, &str) -> Result<Vec<T>>,
+) -> Result<(Vec<T>, String)> {
+    match v {
+        Some(Value::String(path)) => Ok((read(Path::new(&path), what)?, path)),
+        Some(v @ Value::Array(_)) => Ok((from_value(v, what)?, "<array>".into())),
+        Some(v) => Err(Error::Input(format!("{what} = {v}: give rows of {n} numbers or a path"))),
+        None => Err(Error::Input(format!("{what}: missing; give rows of {n} numbers or a path"))),
+    }
+}
+
+fn patient_from_json(mut f: Fields) -> Result<Patient> {
+    let given_sources: Option<PatientSources> = f.remove("sources").map(|v| from_value(v, "sources")).transpose()?;
+    let (centerline, c_src) = rows(f.remove("centerline"), "centerline", 3, read_points)?;
+    let (wall_area, w_src) = rows(f.remove("wall_area"), "wall_area", 2, read_table)?;
+    let (lumen_area, l_src) = rows(f.remove("lumen_area"), "lumen_area", 2, read_table)?;
+    let sources = given_sources.unwrap_or(PatientSources { centerline: c_src, wall_area: w_src, lumen_area: l_src });
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Rest {
+        #[serde(default, with = "crate::names::serde_named_opt")]
+        normal: Option<centerline::FrameMode>,
+        wall_thickness: Option<f64>,
+        smooth: Option<usize>,
+        wall_area_scale: Option<f64>,
+        lumen_area_scale: Option<f64>,
+        ilt_angle: Option<f64>,
+        ilt_width: Option<f64>,
+    }
+    let r: Rest = from_value(f.into(), "patient")?;
+    let mut p = Patient::new(centerline, wall_area, lumen_area, sources);
+    p.normal = r.normal.unwrap_or(p.normal);
+    p.wall_thickness = r.wall_thickness;
+    p.smooth = r.smooth;
+    p.wall_area_scale = r.wall_area_scale.unwrap_or(1.0);
+    p.lumen_area_scale = r.lumen_area_scale.unwrap_or(1.0);
+    p.ilt_angle = r.ilt_angle;
+    p.ilt_width = r.ilt_width;
+    Ok(p)
+}
