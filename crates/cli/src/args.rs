@@ -459,3 +459,120 @@ fn options(c: &Common) -> Options {
         preview_title,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! `command.txt` is `Request::to_argv`: parsing it must give back the very request.
+    use super::*;
+
+    fn data(p: &str) -> String {
+        format!("{}/../../data/{p}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    /// Parses `aneumesh <argv> --out o` and converts it as a run would.
+    fn parse(argv: &[String]) -> Request {
+        let mut full = vec!["aneumesh".to_string()];
+        full.extend(argv.iter().cloned());
+        full.extend(["--out".to_string(), "o".to_string()]);
+        let cli = Cli::try_parse_from(&full).unwrap_or_else(|e| panic!("{full:?}: {e}"));
+        request(&cli.command).unwrap_or_else(|e| panic!("{full:?}: {e}")).0
+    }
+
+    fn round_trip(r: &Request) {
+        let argv = r.to_argv();
+        assert_eq!(&parse(&argv), r, "argv {argv:?}");
+    }
+
+    /// Options that differ from every default, so every flag is written and read.
+    fn unusual_options() -> Options {
+        Options {
+            formats: Some(vec![Format::Msh22, Format::Inp, Format::Stl]),
+            volume: Some(Element::Tet10),
+            wall_layers: 3,
+            ilt_layers: Some(4),
+            bl_first_height: Some(0.05),
+            bl_growth: 1.1,
+            bl_count: 7,
+            binary: true,
+            stl_ascii: true,
+            vtp_binary: true,
+            edge_length: 0.1 + 0.2,
+            segments: Some(48),
+            chord_tol: Some(1e-3),
+            extend_inlet: 2.5,
+            extend_outlet: -0.0,
+            ilt_cutoff: 0.25,
+            interp: Interp::C2,
+            threads: Some(3),
+            preview: true,
+            preview_title: Some("a case, with spaces".into()),
+        }
+    }
+
+    #[test]
+    fn idealized_requests_round_trip() {
+        round_trip(&Request { model: ModelRequest::Idealized(Default::default()), options: Options::default() });
+        let every = aneumesh::Idealized {
+            length: Some(123.25),
+            radius_nondilated: Some(std::f64::consts::PI),
+            radius_dilated: Some(17.0),
+            wall_thickness_intima: Some(0.0),
+            wall_thickness_media: Some(1e-7),
+            wall_thickness_adventitia: Some(0.7),
+            wall_thickness_ilt: Some(3.0),
+            x_shift: Some(-4.5),
+            y_shift: Some(1.0 / 3.0),
+            d_max: Some(50.0),
+            l_aaa: Some(60.0),
+            d_pn: Some(20.0),
+            d_dn: Some(21.0),
+            beta: Some(0.8),
+            gamma: Some(0.9),
+            chi: Some(2.5),
+            sac_ellipticity: Some(0.7),
+            sac_ellipse_angle: Some(-30.0),
+            ilt_angle: Some(45.0),
+            ilt_width: Some(239.99999999999997),
+            regions: RegionSet::Aneupy,
+        };
+        round_trip(&Request { model: ModelRequest::Idealized(every), options: unusual_options() });
+    }
+
+    #[test]
+    fn patient_and_sections_requests_round_trip() {
+        let (c, w, l) = (data("patient/centerline.txt"), data("patient/wall_area.txt"), data("patient/lumen_area.txt"));
+        let read = |p: &str| aneumesh::inputs::read_table(Path::new(p), "t").unwrap();
+        let mut p = aneumesh::Patient::new(
+            aneumesh::inputs::read_points(Path::new(&c), "c").unwrap(),
+            read(&w),
+            read(&l),
+            aneumesh::PatientSources { centerline: c.clone(), wall_area: w.clone(), lumen_area: l.clone() },
+        );
+        round_trip(&Request { model: ModelRequest::Patient(p.clone()), options: Options::default() });
+        p.normal = FrameMode::FixedZ;
+        p.wall_thickness = Some(1.5);
+        p.smooth = Some(12);
+        p.wall_area_scale = 1.1;
+        p.lumen_area_scale = 0.9;
+        p.ilt_angle = Some(-20.0);
+        p.ilt_width = Some(200.0);
+        round_trip(&Request { model: ModelRequest::Patient(p), options: unusual_options() });
+        for s in ["sections/arch.json", "sections/aneupy_makecut.json"] {
+            let path = data(s);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let model = ModelRequest::Sections(aneumesh::Sections { label: path, text });
+            round_trip(&Request { model, options: Options { segments: Some(32), ..Options::default() } });
+        }
+    }
+
+    #[test]
+    fn cohort_cases_round_trip() {
+        for spec in ["cohort/idealized_lhs.json", "cohort/patient_variations.json"] {
+            let cases = aneumesh::cohort::requests_from_file(Path::new(&data(spec))).unwrap();
+            assert!(cases.len() >= 10, "{spec}: {} cases", cases.len());
+            for c in &cases {
+                round_trip(&c.request);
+            }
+        }
+    }
+}

@@ -304,3 +304,70 @@ fn cohorts_vary_the_sac_ellipticity_and_the_thrombus_direction() {
         assert_eq!(ids, vec![1, 6]);
     }
 }
+
+/// Regression: patient cohorts used to drop `ilt_angle` and `ilt_width` (the spec accepted
+/// them and params.json recorded them, but the models were built concentric).
+#[test]
+fn patient_cohorts_build_the_eccentric_thrombus_they_record() {
+    let d = tmp("patient-crescent");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/patient");
+    let spec = write_spec(
+        &d,
+        &format!(
+            r#"{{
+  "mode": "patient",
+  "count": 3,
+  "design": "sobol",
+  "base": {{"centerline": "{0}/centerline.txt", "wall_area": "{0}/wall_area.txt", "lumen_area": "{0}/lumen_area_crescent.txt", "normal": "tangent"}},
+  "parameters": {{"ilt_angle": {{"uniform": [0, 360]}}, "ilt_width": 300}},
+  "outputs": {{"formats": ["stl"], "edge_length": 2, "segments": 32}}
+}}"#,
+            data.display()
+        ),
+    );
+    let out = d.join("out");
+    let r = run(&["cohort", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    let mut lumens = Vec::new();
+    for c in manifest["cases"].as_array().unwrap() {
+        assert_eq!(c["status"], "ok", "{c}");
+        let dir = out.join(c["path"].as_str().unwrap());
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+        assert_eq!(report["inputs"]["ilt_angle"].as_f64(), c["ilt_angle"].as_f64(), "{}", dir.display());
+        assert_eq!(report["inputs"]["ilt_width"].as_f64().map(f64::round), Some(300.0));
+        lumens.push(std::fs::read(dir.join("lumen.stl")).unwrap());
+        let command = std::fs::read_to_string(dir.join("command.txt")).unwrap();
+        assert!(command.contains("--ilt-angle") && command.contains("--ilt-width 300"), "{command}");
+    }
+    // The crescent keeps the measured lumen area but turns with ilt_angle, so every case's
+    // lumen is another surface (the bug built the same concentric lumen for all of them), and
+    // none is the concentric one.
+    let concentric = d.join("concentric");
+    let r = run(&[
+        "patient",
+        "--centerline",
+        data.join("centerline.txt").to_str().unwrap(),
+        "--wall-area",
+        data.join("wall_area.txt").to_str().unwrap(),
+        "--lumen-area",
+        data.join("lumen_area_crescent.txt").to_str().unwrap(),
+        "--formats",
+        "stl",
+        "--edge-length",
+        "2",
+        "--segments",
+        "32",
+        "--out",
+        concentric.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    lumens.push(std::fs::read(concentric.join("lumen.stl")).unwrap());
+    for i in 0..lumens.len() {
+        for j in 0..i {
+            assert_ne!(lumens[i], lumens[j], "lumens {j} and {i} are the same surface");
+        }
+    }
+}

@@ -422,3 +422,29 @@ fn non_conforming_interfaces_are_reported_and_the_documented_form_conforms() {
         let _ = std::fs::remove_dir_all(&out);
     }
 }
+
+/// Regression: `aneumesh preview CASE_DIR` of a sections-solids case had no profile to draw
+/// (its report had neither `profile` nor `descriptors`) and noted "D_max NaN mm". The report
+/// now records each solid's profile, so the preview drawn again from the case folder is the
+/// one the run drew (the STL surfaces are the run's to f32 rounding, below a pixel).
+#[test]
+fn preview_of_a_solids_case_folder_is_the_runs_preview() {
+    let out = temp("preview-again");
+    let report = run_ok(&sample_path(), &["--preview", "--preview-title", "makecut", "--formats", "stl"], &out);
+    for s in report["solids"].as_array().unwrap() {
+        let p = &s["profile"];
+        assert_eq!(p["arc_length"].as_array().unwrap().len(), s["rings"].as_u64().unwrap() as usize);
+        assert!(p["radii"].as_array().unwrap().iter().all(|r| r.as_f64().unwrap() > 0.0));
+    }
+    let first = std::fs::read(out.join("preview.png")).unwrap();
+    let r = Command::new(env!("CARGO_BIN_EXE_aneumesh"))
+        .args(["preview", out.to_str().unwrap(), "--title", "makecut"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let again = std::fs::read(out.join("preview.png")).unwrap();
+    let (a, b) = (aneumesh_render::Image::from_png(&first).unwrap(), aneumesh_render::Image::from_png(&again).unwrap());
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let differ = a.rgb.chunks_exact(3).zip(b.rgb.chunks_exact(3)).filter(|(p, q)| p != q).count();
+    assert!(differ * 1000 < (a.width * a.height) as usize, "{differ} pixels differ");
+}
