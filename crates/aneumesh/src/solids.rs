@@ -39,6 +39,7 @@ use aneumesh_core::intersect::find_self_intersections;
 use aneumesh_core::{check_closed_oriented, FaceTag, Region, Tolerances, TriMesh};
 use aneumesh_io::{OutputSet, Surface};
 use centerline::FrameMode;
+use csg::expr::{is_name_char, Expr};
 use csg::{CsgError, Op};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
@@ -62,147 +63,6 @@ pub struct SolidsInput {
     pub solids: Vec<(String, Vec<SectionInput>)>,
     /// Output region and its expression text, in name order.
     pub regions: Vec<(Region, String)>,
-}
-
-/// An expression over solids.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Expr {
-    Solid(usize),
-    Apply(Box<Expr>, Op, Box<Expr>),
-}
-
-impl Expr {
-    /// Fully parenthesised text, the key of the evaluation cache and what the report shows.
-    fn text(&self, names: &[String]) -> String {
-        match self {
-            Expr::Solid(i) => names[*i].clone(),
-            Expr::Apply(a, op, b) => {
-                let sym = match op {
-                    Op::Union => "+",
-                    Op::Difference => "-",
-                    Op::Intersection => "&",
-                };
-                format!("({} {sym} {})", a.text(names), b.text(names))
-            }
-        }
-    }
-
-    /// The start of a chain of differences, `b` of `b - r1 - r2`: the solid that bounds the
-    /// region from outside (the whole expression when it is not a difference).
-    fn base(&self) -> &Expr {
-        match self {
-            Expr::Apply(a, Op::Difference, _) => a.base(),
-            e => e,
-        }
-    }
-
-    /// This expression with its `base` replaced by `by`.
-    fn with_base(&self, by: Expr) -> Expr {
-        match self {
-            Expr::Apply(a, Op::Difference, b) => Expr::Apply(Box::new(a.with_base(by)), Op::Difference, b.clone()),
-            _ => by,
-        }
-    }
-}
-
-/// Parses `text` (the value of the field `field`) over the solid names `solids`.
-pub fn parse_expr(text: &str, solids: &[String], field: &str) -> Result<Expr, Error> {
-    let chars: Vec<char> = text.chars().collect();
-    let mut p = Parser { chars: &chars, at: 0, solids, field, text };
-    let e = p.expr()?;
-    p.skip_space();
-    match p.peek() {
-        None => Ok(e),
-        Some(')') => Err(p.fail("an unmatched \")\"")),
-        Some(_) => Err(p.fail("an operator (+, -, &) or the end")),
-    }
-}
-
-struct Parser<'a> {
-    chars: &'a [char],
-    at: usize,
-    solids: &'a [String],
-    field: &'a str,
-    text: &'a str,
-}
-
-impl Parser<'_> {
-    fn skip_space(&mut self) {
-        while self.chars.get(self.at).is_some_and(|c| c.is_whitespace()) {
-            self.at += 1;
-        }
-    }
-
-    fn peek(&self) -> Option<char> {
-        self.chars.get(self.at).copied()
-    }
-
-    /// A syntax error saying what was expected where.
-    fn fail(&self, expected: &str) -> Error {
-        let place = match self.peek() {
-            None => "at the end".to_string(),
-            Some(c) => format!("at character {} ({c:?})", self.at + 1),
-        };
-        Error::Input(format!(
-            "{} = {:?}: expected {expected} {place}; expressions combine solid names with + (union), - (difference), & (intersection) and parentheses",
-            self.field, self.text
-        ))
-    }
-
-    /// expr := term (op term)*, left-associative, one precedence for all three operators.
-    fn expr(&mut self) -> Result<Expr, Error> {
-        let mut e = self.term()?;
-        loop {
-            self.skip_space();
-            let op = match self.peek() {
-                Some('+') => Op::Union,
-                Some('-') => Op::Difference,
-                Some('&') => Op::Intersection,
-                _ => return Ok(e),
-            };
-            self.at += 1;
-            let rhs = self.term()?;
-            e = Expr::Apply(Box::new(e), op, Box::new(rhs));
-        }
-    }
-
-    /// term := name | "(" expr ")".
-    fn term(&mut self) -> Result<Expr, Error> {
-        self.skip_space();
-        match self.peek() {
-            Some('(') => {
-                self.at += 1;
-                let e = self.expr()?;
-                self.skip_space();
-                if self.peek() != Some(')') {
-                    return Err(self.fail("\")\""));
-                }
-                self.at += 1;
-                Ok(e)
-            }
-            Some(c) if is_name_char(c) => {
-                let start = self.at;
-                while self.peek().is_some_and(is_name_char) {
-                    self.at += 1;
-                }
-                let name: String = self.chars[start..self.at].iter().collect();
-                match self.solids.iter().position(|s| *s == name) {
-                    Some(i) => Ok(Expr::Solid(i)),
-                    None => Err(Error::Input(format!(
-                        "{} = {:?}: unknown solid {name:?}; the solids are {}",
-                        self.field,
-                        self.text,
-                        self.solids.join(", ")
-                    ))),
-                }
-            }
-            _ => Err(self.fail("a solid name or \"(\"")),
-        }
-    }
-}
-
-fn is_name_char(c: char) -> bool {
-    c.is_ascii_alphanumeric() || c == '_'
 }
 
 /// One lofted solid: its closed surface (face ids = global triangle ids), and what each of its
@@ -1177,7 +1037,7 @@ pub fn build(input: &SolidsInput, o: &Options, tol: &Tolerances, t0: Instant) ->
     let exprs = regions
         .iter()
         .zip(&fields)
-        .map(|((_, text), field)| parse_expr(text, &names, field))
+        .map(|((_, text), field)| csg::expr::parse(text, &names, field).map_err(|e| Error::Input(e.to_string())))
         .collect::<Result<Vec<_>>>()?;
     let res = resolution(o);
     let solids = loft_solids(input, &res, tol)?;
