@@ -415,7 +415,17 @@ fn split_options(obj: Fields) -> (Fields, Fields) {
     obj.into_iter().partition(|(k, _)| !keys.contains(k))
 }
 
-/// Deserializes `v`, with serde's message (which names the field) prefixed by `what`.
+/// Deserializes `v`. serde's messages do not say which field a wrong value was given for, so
+/// on failure each field of an object is tried alone, and the message names the first one that
+/// fails, with its value (`edge_length = "x": invalid type: ...`); `what` names the whole.
 pub(crate) fn from_value<T: for<'de> Deserialize<'de>>(v: serde_json::Value, what: &str) -> Result<T> {
-    serde_json::from_value(v).map_err(|e| Error::Input(format!("{what}: {e}")))
+    serde_json::from_value::<T>(v.clone()).map_err(|e| {
+        let culprit = v.as_object().and_then(|m| {
+            m.iter().find_map(|(k, x)| {
+                let alone = serde_json::Value::Object([(k.clone(), x.clone())].into_iter().collect());
+                serde_json::from_value::<T>(alone).err().map(|e| format!("{k} = {x}: {e}"))
+            })
+        });
+        Error::Input(culprit.unwrap_or_else(|| format!("{what}: {e}")))
+    })
 }
