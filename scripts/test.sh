@@ -2,9 +2,11 @@
 # The project's whole test command: `bash scripts/test.sh` from anywhere in the repository.
 #
 #   1. the pinned Python validators in .venv (scripts/setup-venv.sh; a no-op when up to date);
-#   2. the release binary target/release/aneumesh;
-#   3. the Rust tests of every crate;
-#   4. the black-box validation suite tests/validate, which drives that binary and checks its
+#   2. hygiene: rustfmt, clippy with warnings as errors (including the rust-version check,
+#      clippy::incompatible_msrv), and rustdoc with warnings as errors;
+#   3. the release binary target/release/aneumesh;
+#   4. the Rust tests of every crate (doc tests included);
+#   5. the black-box validation suite tests/validate, which drives that binary and checks its
 #      files with manifold3d, TetGen, fTetWild, meshio and VTK.
 #
 # Any failure stops the run with a non-zero exit.
@@ -17,6 +19,15 @@ step() { printf '\n==> %s\n' "$*" >&2; }
 
 step "Python environment (.venv)"
 bash scripts/setup-venv.sh
+
+step "cargo fmt --check"
+cargo fmt --all --check
+
+step "cargo clippy --workspace --all-targets -- -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo doc --no-deps --workspace (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 
 step "cargo build --release -p aneumesh-cli"
 cargo build --release -p aneumesh-cli

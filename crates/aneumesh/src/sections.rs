@@ -139,7 +139,7 @@ fn parse_shape(
                 .collect::<Result<Vec<_>, _>>()?;
             let size = pts.iter().map(|(q, _)| q.length()).fold(0.0, f64::max);
             let limit = Tolerances::default().contour_plane * size;
-            if let Some((i, (_, d))) = pts.iter().enumerate().find(|(_, (_, d))| !(d.abs() <= limit)) {
+            if let Some((i, (_, d))) = pts.iter().enumerate().find(|(_, (_, d))| d.is_nan() || d.abs() > limit) {
                 return Err(Error::Input(format!(
                     "{field}: contour3d point {i} lies {d:.4} mm off the section plane (allowed {limit:.4} mm, 2% of the contour's size). Sections are perpendicular to the centerline through the stations' origins; put the origin on the vessel's axis at this contour, or give in-plane coordinates with \"contour\""
                 )));

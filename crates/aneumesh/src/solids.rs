@@ -230,10 +230,13 @@ fn resolve(
     Ok(result.0)
 }
 
+/// A triangle's corners as exact bits, sorted.
+type TriKey = [[u64; 3]; 3];
+
 /// A triangle's corners as exact bits, sorted, and whether its cyclic order is the sorted one:
 /// two triangles are twins (the same triangle seen from its two sides) when the corners are
 /// equal and the parities differ.
-fn tri_key(m: &TriMesh, t: usize) -> ([[u64; 3]; 3], bool) {
+fn tri_key(m: &TriMesh, t: usize) -> (TriKey, bool) {
     // Adding 0.0 turns -0.0 into 0.0, so the two zeros are one coordinate.
     let bits = |p: DVec3| [(p.x + 0.0).to_bits(), (p.y + 0.0).to_bits(), (p.z + 0.0).to_bits()];
     let c = m.triangles[t].map(|v| bits(m.positions[v as usize]));
@@ -307,7 +310,7 @@ fn tag_regions(
                 .collect()
         })
         .collect();
-    let mut by_key: BTreeMap<[[u64; 3]; 3], Vec<(usize, usize, bool)>> = BTreeMap::new();
+    let mut by_key: BTreeMap<TriKey, Vec<(usize, usize, bool)>> = BTreeMap::new();
     let mut by_source: BTreeMap<u32, Vec<(usize, usize)>> = BTreeMap::new();
     for (r, m) in meshes.iter().enumerate() {
         for t in 0..m.triangles.len() {
@@ -339,7 +342,7 @@ fn tag_regions(
     let mut errors = Vec::new();
     for (r, m) in meshes.iter().enumerate() {
         let mut out = Vec::with_capacity(m.triangles.len());
-        for t in 0..m.triangles.len() {
+        for (t, &kept_side) in same[r].iter().enumerate() {
             let (key, parity) = tri_key(m, t);
             let twin = by_key[&key].iter().find(|&&(q, _, p)| q != r && p != parity).map(|&(q, _, _)| q);
             let partner = twin.or_else(|| overlapping(r, t));
@@ -360,7 +363,7 @@ fn tag_regions(
                         }
                     }
                 }
-                None if same[r][t] => match solids[s].kind[i] {
+                None if kept_side => match solids[s].kind[i] {
                     FaceTag::Inlet(_) => FaceTag::Inlet(regions[r]),
                     FaceTag::Outlet(_) => FaceTag::Outlet(regions[r]),
                     _ if regions[r] == Region::Lumen => FaceTag::LumenWall,
@@ -700,6 +703,9 @@ const SAME_SURFACE: f64 = 1e-12;
 /// `None` once it has been replaced.
 type LiveTriangle = Option<([u32; 3], u32)>;
 
+/// The triangles (corners, source id) that replace one split vertex's fan in one region.
+type RimPlan = Vec<([u32; 3], u32)>;
+
 /// One region during `remove_rim_splits`: its triangles and, per vertex, the live triangles
 /// around it.
 struct RimWork {
@@ -759,7 +765,7 @@ fn remove_rim_splits(meshes: &mut [TriMesh], solids: &[Solid], tol: &Tolerances)
         if (1..copies.len()).any(|k| copies[..k].iter().any(|c| c.0 == copies[k].0)) {
             continue;
         }
-        let plans: Option<Vec<Vec<([u32; 3], u32)>>> =
+        let plans: Option<Vec<RimPlan>> =
             copies.iter().map(|&(r, v)| rim_split_plan(&meshes[r], &work[r], v, solids, near)).collect();
         let Some(plans) = plans else { continue };
         for (&(r, v), plan) in copies.iter().zip(plans) {
@@ -789,7 +795,7 @@ fn remove_rim_splits(meshes: &mut [TriMesh], solids: &[Solid], tol: &Tolerances)
 
 /// The triangles (with source ids) that replace vertex `v`'s fan in one region, or `None` when
 /// `v` is not a split vertex on a straight rim (see `remove_rim_splits`).
-fn rim_split_plan(m: &TriMesh, w: &RimWork, v: u32, solids: &[Solid], near: f64) -> Option<Vec<([u32; 3], u32)>> {
+fn rim_split_plan(m: &TriMesh, w: &RimWork, v: u32, solids: &[Solid], near: f64) -> Option<RimPlan> {
     let star = &w.star[v as usize];
     if star.len() < 4 {
         return None;

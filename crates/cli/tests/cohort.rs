@@ -178,7 +178,11 @@ fn shards_add_up_to_the_cohort_and_cases_rebuild_themselves() {
     let case = if case.exists() {
         case
     } else {
-        whole.join("case_03").exists().then(|| whole.join("case_03")).unwrap_or_else(|| whole.join("case_0003"))
+        if whole.join("case_03").exists() {
+            whole.join("case_03")
+        } else {
+            whole.join("case_0003")
+        }
     };
     let before = files(&case);
     let cmd = String::from_utf8(before["command.txt"].clone()).unwrap();

@@ -7,9 +7,12 @@ fn run(args: &[&str], out: &std::path::Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_aneumesh")).args(args).arg("--out").arg(out).output().unwrap()
 }
 
+/// Flags of a request, and three descriptors it must measure.
+type DescriptorCase<'a> = (&'a [&'a str], [(&'a str, f64); 3]);
+
 #[test]
 fn measured_descriptors_match_the_request() {
-    let cases: [(&[&str], [(&str, f64); 3]); 3] = [
+    let cases: [DescriptorCase; 3] = [
         (&["--d-max", "50", "--l-aaa", "70"], [("d_max", 50.0), ("l_aaa", 70.0), ("beta", 1.0)]),
         (&["--chi", "2.5", "--gamma", "0.7", "--d-pn", "22"], [("chi", 2.5), ("gamma", 0.7), ("d_pn", 22.0)]),
         (
