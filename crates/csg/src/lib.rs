@@ -52,12 +52,13 @@
 //!
 //! The pipeline's stages are private modules; callers get [`boolean`] and [`cut`] with their
 //! types ([`Op`], [`Boolean`], [`Source`], [`CsgError`]), the expression language over named
-//! solids ([`expr`]), the tolerance [`merge_distance`], and
+//! solids ([`expr`]), the clean-up of rims split by booleans of touching solids ([`cleanup`]), the tolerance [`merge_distance`], and
 //! the exact predicate [`orient3`] (so a test can check an output corner against its source
 //! triangle's plane with the very sign the boolean decides by). [`shapes`] holds test solids for
 //! the crate's integration tests and benchmark example; it is not part of the boolean.
 
 mod bvh;
+pub mod cleanup;
 mod engine;
 pub mod expr;
 mod narrow;
