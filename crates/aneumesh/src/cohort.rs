@@ -4,7 +4,7 @@
 
 use crate::inputs::{read_points, read_table, read_text};
 use crate::names::Named;
-use crate::request::{Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request};
+use crate::request::{Idealized, ModelRequest, Options, Patient, PatientSources, Request};
 use crate::{Error, Result};
 use aneumesh_cohort::{Case, Spec};
 use serde_json::Value;
@@ -59,7 +59,7 @@ pub fn load(spec_path: &Path) -> Result<LoadedSpec> {
                 read_table(&l, "lumen_area")?,
                 sources,
             );
-            p.normal = Named::from_name(b.normal.as_str())?;
+            p.normal = b.normal;
             Some(p)
         }
         None => None,
@@ -87,10 +87,9 @@ pub fn request(l: &LoadedSpec, case: &Case, preview: bool) -> Result<CohortReque
         None => ModelRequest::Idealized(idealized_case(&l.spec, &case.params)?),
     };
     let o = &l.spec.outputs;
-    let formats = o.formats.iter().map(|f| Format::from_name(f)).collect::<Result<Vec<_>>>()?;
     let options = Options {
-        formats: (!formats.is_empty()).then_some(formats),
-        volume: o.volume.map(|v| Named::from_name(v.as_str())).transpose()?,
+        formats: (!o.formats.is_empty()).then(|| o.formats.clone()),
+        volume: o.volume,
         binary: o.binary,
         wall_layers: o.wall_layers.unwrap_or(Options::default().wall_layers),
         edge_length: o.edge_length.unwrap_or(Options::default().edge_length),
@@ -111,7 +110,7 @@ pub fn request(l: &LoadedSpec, case: &Case, preview: bool) -> Result<CohortReque
 
 fn idealized_case(spec: &Spec, params: &[(String, f64)]) -> Result<Idealized> {
     let mut obj: serde_json::Map<String, Value> = params.iter().map(|(k, v)| (k.clone(), Value::from(*v))).collect();
-    obj.insert("regions".into(), Value::from(spec.outputs.regions.as_str()));
+    obj.insert("regions".into(), Value::from(spec.outputs.regions.name()));
     crate::request::from_value(obj.into(), "parameters")
 }
 

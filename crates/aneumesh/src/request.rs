@@ -9,8 +9,9 @@
 //! Field names are the CLI's long flags with `-` written `_`; AneuPy's spellings are accepted
 //! as aliases (`wall_thickness_ILT`).
 
-use crate::names::{serde_named, serde_named_opt, Named};
+use crate::names::{serde_formats, serde_named, serde_named_opt};
 use crate::{Error, Result};
+pub use aneumesh_io::Format;
 use centerline::FrameMode;
 use serde::{Deserialize, Serialize};
 use sweep::cases::RegionSet;
@@ -216,59 +217,6 @@ impl Patient {
     }
 }
 
-/// Output formats: surfaces (stl, obj, vtk, vtp) and, with a volume mesh, volume formats.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum Format {
-    Stl,
-    Obj,
-    Vtk,
-    Vtp,
-    Msh,
-    Msh22,
-    Vtu,
-    Inp,
-}
-
-impl Named for Format {
-    const FIELD: &'static str = "formats";
-    const NAMES: &'static [(&'static str, Self)] = &[
-        ("stl", Format::Stl),
-        ("obj", Format::Obj),
-        ("vtk", Format::Vtk),
-        ("vtp", Format::Vtp),
-        ("msh", Format::Msh),
-        ("msh22", Format::Msh22),
-        ("vtu", Format::Vtu),
-        ("inp", Format::Inp),
-    ];
-}
-
-impl Format {
-    /// Whether only a volume mesh can be written in this format.
-    pub fn is_volume_only(self) -> bool {
-        matches!(self, Format::Msh | Format::Msh22 | Format::Vtu | Format::Inp)
-    }
-}
-
-impl std::fmt::Display for Format {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl Serialize for Format {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl<'de> Deserialize<'de> for Format {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        serde_named::deserialize(d)
-    }
-}
-
 /// What every mode shares: sampling, the volume mesh, formats, threads, the preview. Defaults
 /// are the CLI's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -276,6 +224,7 @@ impl<'de> Deserialize<'de> for Format {
 #[allow(missing_docs)] // each field is the CLI flag of the same name, documented there
 pub struct Options {
     /// `None`: surfaces stl, obj, vtk, vtp; with a volume mesh msh, vtu.
+    #[serde(with = "serde_formats")]
     pub formats: Option<Vec<Format>>,
     #[serde(with = "serde_named_opt")]
     pub volume: Option<Element>,

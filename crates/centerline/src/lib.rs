@@ -165,6 +165,12 @@ pub enum FrameMode {
     FixedZ,
 }
 
+impl aneumesh_core::Named for FrameMode {
+    const FIELD: &'static str = "normal";
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("tangent", FrameMode::RotationMinimising), ("z", FrameMode::FixedZ)];
+}
+
 /// One piece of the arc-length table: on segment `seg`, parameters [u0, u1] cover arc lengths
 /// [s0, s0 + len]. The 10-node rule is accurate on the whole piece and hence on any part of it.
 #[derive(Clone, Copy, Debug, PartialEq)]

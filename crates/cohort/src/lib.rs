@@ -98,6 +98,6 @@ pub use error::SpecError;
 pub use manifest::{manifest_csv, manifest_json, merge, parse_manifest_json, Row, FIXED_COLUMNS, SHARD_META_KEYS};
 pub use shard::{parse_shard, shard_cases, shard_from_env, Shard};
 pub use spec::{
-    case_id, parse_spec, parse_table, spec_hash, validate, Base, Design, Mode, Outputs, Param, Params, Regions,
-    SectionNormal, Spec, TableRow, VolumeKind, FORMATS, IDEALIZED_PARAMETERS, MAX_COUNT, PATIENT_PARAMETERS,
+    case_id, parse_spec, parse_table, spec_hash, validate, Base, Design, Element, Format, FrameMode, Mode, Named,
+    Outputs, Param, Params, RegionSet, Spec, TableRow, IDEALIZED_PARAMETERS, MAX_COUNT, PATIENT_PARAMETERS,
 };

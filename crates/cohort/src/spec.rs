@@ -37,11 +37,12 @@ pub const IDEALIZED_PARAMETERS: [&str; 13] = [
 pub const PATIENT_PARAMETERS: [&str; 6] =
     ["wall_thickness", "wall_area_scale", "lumen_area_scale", "smooth", "ilt_angle", "ilt_width"];
 
-/// Output formats the per-case run accepts (the CLI's `--formats`).
-pub const FORMATS: [&str; 8] = ["stl", "obj", "vtk", "vtp", "msh", "msh22", "vtu", "inp"];
-
-/// Formats that exist only for a volume mesh.
-const VOLUME_ONLY_FORMATS: [&str; 4] = ["msh", "msh22", "vtu", "inp"];
+/// The enums a spec chooses among, with the spellings of the crates that own them.
+pub use aneumesh_core::Named;
+pub use aneumesh_io::Format;
+pub use centerline::FrameMode;
+pub use sweep::cases::RegionSet;
+pub use tetmesh::Element;
 
 /// Idealized geometry from parameters, or variations of one patient's centerline and areas.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,22 +109,6 @@ impl Param {
     }
 }
 
-/// Section orientation of a patient case (the CLI's `--normal`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SectionNormal {
-    Tangent,
-    Z,
-}
-
-impl SectionNormal {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            SectionNormal::Tangent => "tangent",
-            SectionNormal::Z => "z",
-        }
-    }
-}
-
 /// The patient data every case of a patient cohort varies. Paths are as written in the spec,
 /// relative to the spec file's folder (the CLI resolves them).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -131,56 +116,20 @@ pub struct Base {
     pub centerline: String,
     pub wall_area: String,
     pub lumen_area: String,
-    pub normal: SectionNormal,
-}
-
-/// Volume element kind (the CLI's `--volume`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VolumeKind {
-    Tet4,
-    Tet10,
-    Hex8,
-}
-
-impl VolumeKind {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            VolumeKind::Tet4 => "tet4",
-            VolumeKind::Tet10 => "tet10",
-            VolumeKind::Hex8 => "hex8",
-        }
-    }
-}
-
-/// Region naming scheme (the CLI's `--regions`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Regions {
-    Layered,
-    Wall,
-    Aneupy,
-}
-
-impl Regions {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Regions::Layered => "layered",
-            Regions::Wall => "wall",
-            Regions::Aneupy => "aneupy",
-        }
-    }
+    pub normal: FrameMode,
 }
 
 /// What each case writes. `None` and empty mean "the tool's default" (the CLI applies it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outputs {
-    /// Formats in the order given, lower case, without repeats; empty: the tool's default.
-    pub formats: Vec<String>,
-    pub volume: Option<VolumeKind>,
+    /// Formats in the order given, without repeats; empty: the tool's default.
+    pub formats: Vec<Format>,
+    pub volume: Option<Element>,
     /// Target edge length in mm.
     pub edge_length: Option<f64>,
     /// Segments around.
     pub segments: Option<usize>,
-    pub regions: Regions,
+    pub regions: RegionSet,
     /// Whether each case also renders a preview image.
     pub preview: bool,
     /// Binary variants of the volume formats (much faster to write and read).
@@ -196,7 +145,7 @@ impl Default for Outputs {
             volume: None,
             edge_length: None,
             segments: None,
-            regions: Regions::Layered,
+            regions: RegionSet::Layered,
             preview: false,
             binary: false,
             wall_layers: None,
@@ -251,7 +200,7 @@ impl Spec {
                 "centerline": b.centerline,
                 "wall_area": b.wall_area,
                 "lumen_area": b.lumen_area,
-                "normal": b.normal.as_str(),
+                "normal": b.normal.name(),
             })
         });
         let o = &self.outputs;
@@ -264,11 +213,11 @@ impl Spec {
             "table": self.table,
             "base": base,
             "outputs": {
-                "formats": o.formats,
-                "volume": o.volume.map(VolumeKind::as_str),
+                "formats": o.formats.iter().map(|f| f.name()).collect::<Vec<_>>(),
+                "volume": o.volume.map(Named::name),
                 "edge_length": o.edge_length,
                 "segments": o.segments,
-                "regions": o.regions.as_str(),
+                "regions": o.regions.name(),
                 "preview": o.preview,
                 "binary": o.binary,
                 "wall_layers": o.wall_layers,
@@ -396,6 +345,13 @@ fn boolean(j: &Json, field: &str) -> Result<bool, SpecError> {
 }
 
 /// One of `choices` (exact, lower case), else an error listing them.
+/// One of a [`Named`] enum's choices.
+fn named<T: Named>(j: &Json, field: &str) -> Result<T, SpecError> {
+    let s = string(j, field)?;
+    T::from_name(s)
+        .ok_or_else(|| SpecError::new(field, format!("\"{s}\""), format!("expected one of: {}", T::names().join(", "))))
+}
+
 fn choice<'a>(j: &Json, field: &str, choices: &[&'a str]) -> Result<&'a str, SpecError> {
     let s = string(j, field)?;
     choices
@@ -542,11 +498,8 @@ fn parse_base(j: &Json) -> Result<Base, SpecError> {
         }
     };
     let normal = match get(e, "normal") {
-        Some(v) => match choice(v, "base.normal", &["tangent", "z"])? {
-            "z" => SectionNormal::Z,
-            _ => SectionNormal::Tangent,
-        },
-        None => SectionNormal::Tangent,
+        Some(v) => named(v, "base.normal")?,
+        None => FrameMode::RotationMinimising,
     };
     Ok(Base { centerline: path("centerline")?, wall_area: path("wall_area")?, lumen_area: path("lumen_area")?, normal })
 }
@@ -564,27 +517,19 @@ fn parse_outputs(j: &Json) -> Result<Outputs, SpecError> {
             return Err(SpecError::new("outputs.formats", v.show(), "expected a list such as [\"stl\", \"vtp\"]"));
         };
         for (i, item) in items.iter().enumerate() {
-            let f = choice(item, &format!("outputs.formats[{i}]"), &FORMATS)?;
-            if !o.formats.iter().any(|g| g == f) {
-                o.formats.push(f.to_string());
+            let f: Format = named(item, &format!("outputs.formats[{i}]"))?;
+            if !o.formats.contains(&f) {
+                o.formats.push(f);
             }
         }
     }
     if let Some(v) = get(e, "volume") {
-        o.volume = Some(match choice(v, "outputs.volume", &["tet4", "tet10", "hex8"])? {
-            "tet4" => VolumeKind::Tet4,
-            "tet10" => VolumeKind::Tet10,
-            _ => VolumeKind::Hex8,
-        });
+        o.volume = Some(named(v, "outputs.volume")?);
     }
     o.edge_length = get(e, "edge_length").map(|v| number(v, "outputs.edge_length")).transpose()?;
     o.segments = get(e, "segments").map(|v| integer(v, "outputs.segments")).transpose()?.map(|n| n as usize);
     if let Some(v) = get(e, "regions") {
-        o.regions = match choice(v, "outputs.regions", &["layered", "wall", "aneupy"])? {
-            "wall" => Regions::Wall,
-            "aneupy" => Regions::Aneupy,
-            _ => Regions::Layered,
-        };
+        o.regions = named(v, "outputs.regions")?;
     }
     o.preview = get(e, "preview").map(|v| boolean(v, "outputs.preview")).transpose()?.unwrap_or(false);
     o.binary = get(e, "binary").map(|v| boolean(v, "outputs.binary")).transpose()?.unwrap_or(false);
@@ -780,10 +725,7 @@ pub fn validate(spec: &Spec) -> Result<(), SpecError> {
     }
     let o = &spec.outputs;
     for f in &o.formats {
-        if !FORMATS.contains(&f.as_str()) {
-            return Err(SpecError::new("outputs.formats", f, format!("expected one of: {}", FORMATS.join(", "))));
-        }
-        if o.volume.is_none() && VOLUME_ONLY_FORMATS.contains(&f.as_str()) {
+        if o.volume.is_none() && f.is_volume_only() {
             return Err(SpecError::new(
                 "outputs.formats",
                 format!("\"{f}\""),

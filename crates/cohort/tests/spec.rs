@@ -32,11 +32,11 @@ fn the_documented_example_parses() {
     assert_eq!(s.parameters[1].1, Param::Normal { mean: 3.0, sd: 1.5, min: 0.0, max: 8.0 });
     assert_eq!(s.parameters[3].1, Param::Fixed(120.0));
     assert_eq!(s.sampled_dims(), 3);
-    assert_eq!(s.outputs.formats, ["stl", "vtp", "msh"]);
-    assert_eq!(s.outputs.volume, Some(VolumeKind::Tet4));
+    assert_eq!(s.outputs.formats, [Format::Stl, Format::Vtp, Format::Msh]);
+    assert_eq!(s.outputs.volume, Some(Element::Tet4));
     assert_eq!(s.outputs.edge_length, Some(1.0));
     assert_eq!(s.outputs.segments, None);
-    assert_eq!(s.outputs.regions, Regions::Layered);
+    assert_eq!(s.outputs.regions, RegionSet::Layered);
     assert!(!s.outputs.preview);
     assert_eq!(s.outputs.wall_layers, Some(2));
     assert!(s.base.is_none() && s.table.is_none());
@@ -65,7 +65,7 @@ fn patient_spec_with_base() {
     .unwrap();
     let b = s.base.as_ref().unwrap();
     assert_eq!(b.centerline, "data/cl.txt");
-    assert_eq!(b.normal, SectionNormal::Z);
+    assert_eq!(b.normal, FrameMode::FixedZ);
     let c = cases(&s, None).unwrap();
     for case in &c {
         let smooth = case.params.iter().find(|(n, _)| n == "smooth").unwrap().1;

@@ -8,12 +8,14 @@ pub mod bounds;
 pub mod check;
 pub mod intersect;
 pub mod mesh;
+pub mod names;
 pub mod tags;
 pub mod tolerance;
 pub mod volume;
 
 pub use check::{check_closed_oriented, CheckError, SurfaceStats};
 pub use mesh::TriMesh;
+pub use names::Named;
 pub use tags::{FaceTag, Region};
 pub use tolerance::Tolerances;
 pub use volume::{CellBlock, CellKind, FaceBlock, FaceKind, VolumeMesh};

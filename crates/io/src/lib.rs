@@ -36,6 +36,7 @@ use aneumesh_core::{FaceTag, TriMesh};
 use std::fmt;
 
 mod base64;
+mod format;
 mod num;
 mod obj;
 mod output;
@@ -45,6 +46,7 @@ pub mod volume;
 mod vtk;
 mod vtkdata;
 
+pub use format::Format;
 pub use obj::obj;
 pub use output::OutputSet;
 pub use stl::{stl_ascii, stl_binary};

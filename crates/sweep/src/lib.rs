@@ -22,3 +22,17 @@ pub use interp::{Hermite, Interp};
 pub use loft::Loft;
 pub use model::{build_model, LayerStack, Model, RegionSurface, Resolution};
 pub use section::{Shape, Station};
+
+impl aneumesh_core::Named for cases::RegionSet {
+    const FIELD: &'static str = "regions";
+    const NAMES: &'static [(&'static str, Self)] = &[
+        ("layered", cases::RegionSet::Layered),
+        ("wall", cases::RegionSet::Wall),
+        ("aneupy", cases::RegionSet::Aneupy),
+    ];
+}
+
+impl aneumesh_core::Named for Interp {
+    const FIELD: &'static str = "interp";
+    const NAMES: &'static [(&'static str, Self)] = &[("pchip", Interp::Pchip), ("c2", Interp::C2)];
+}

@@ -9,3 +9,9 @@ pub mod mesher;
 pub mod quality;
 
 pub use mesher::{mesh_volume, BoundaryLayer, Element, VolumeOptions};
+
+impl aneumesh_core::Named for Element {
+    const FIELD: &'static str = "volume";
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("tet4", Element::Tet4), ("tet10", Element::Tet10), ("hex8", Element::Hex8)];
+}
