@@ -381,7 +381,8 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
 /// The shortest model `length` that holds the resolved sac: the span between the two neck
 /// stations (longer than L_AAA, because the shoulders leave the necks with zero slope and cross
 /// the 1% onset some way in), with a small margin for the measurement on rings, plus a neck of
-/// `MIN_NECK_FRACTION` of the larger neck diameter on each side (the sac is centred).
+/// `MIN_NECK_FRACTION` of the larger neck diameter on each side (the sac is centred). NaN for
+/// a `Resolved` with non-finite values (one from [`resolve`] never has them).
 pub fn min_length(r: &Resolved) -> f64 {
     let span = continuous_span_factor(r) * r.l_aaa * (1.0 + SPAN_MARGIN);
     span + 2.0 * MIN_NECK_FRACTION * r.d_pn.max(r.d_dn)
@@ -433,7 +434,9 @@ fn continuous_lengths(r: &Resolved) -> (f64, f64) {
     let mut x: Vec<f64> = l.iter().map(|p| p.1).collect();
     x[0] = -0.5;
     let y: Vec<f64> = l.iter().map(|p| p.2).collect();
-    let f = Hermite::new(&x, &y, Interp::Pchip);
+    // The layout's knots always increase; only a `Resolved` with non-finite diameters (not one
+    // from `resolve`) is refused, and then the crossings are unknown.
+    let Ok(f) = Hermite::new(&x, &y, Interp::Pchip) else { return (f64::NAN, f64::NAN) };
     let cross = |a: f64, b: f64, level: f64| {
         // f - level changes sign once on [a, b] (monotone shoulder).
         let (mut lo, mut hi) = (a, b);
@@ -521,10 +524,11 @@ fn measure(loft: &Loft, res: &Resolution) -> Result<Descriptors, SweepError> {
 ///
 /// `Interp::C2` goes through the same solve. The natural cubic can overshoot its stations
 /// (then the widest ring is not the sac station and D_max, beta would not be the requested
-/// ones), so every descriptor is checked on the final measurement, and a miss is a geometry
-/// error that names it and suggests pchip; on the shapes tested it matches as well as pchip.
-/// Errors: those of `resolve` (all `SweepError::Input`), a `length` too short for the solved
-/// span (Input), and a measurement that cannot be matched (Geometry).
+/// ones), so every descriptor is checked on the final measurement, and a miss is
+/// `SweepError::Overshoot`, which names it and suggests pchip; on the shapes tested it matches
+/// as well as pchip. Errors: those of `resolve` (all `SweepError::Input`), a `length` too short
+/// for the solved span (Input), an L_AAA that cannot be matched (`SweepError::LaaaNotMatched`),
+/// and those of `build_model`.
 pub fn sac_from_descriptors(
     req: &DescriptorRequest,
     interp: Interp,
@@ -592,10 +596,7 @@ pub fn sac_from_descriptors(
     let loft = sac_loft(&r, req, span, interp)?;
     let d = measure(&loft, res)?;
     if err > L_AAA_RTOL {
-        return Err(SweepError::Geometry(format!(
-            "could not match l_aaa = {} mm: the closest measured L_AAA is {} mm at this resolution; a finer edge length helps",
-            l, d.l_aaa
-        )));
+        return Err(SweepError::LaaaNotMatched { requested: l, measured: d.l_aaa });
     }
     // The construction makes these exact with PCHIP; a failure means the interpolant
     // overshot its stations (possible with C2).
@@ -604,9 +605,7 @@ pub fn sac_from_descriptors(
         [("d_max", r.d_max, d.d_max), ("d_pn", r.d_pn, d.d_pn), ("d_dn", r.d_dn, d.d_dn), ("beta", r.beta, d.beta)]
     {
         if (got - want).abs() > exact * want {
-            return Err(SweepError::Geometry(format!(
-                "the measured {name} is {got}, not the requested {want}: the {interp:?} interpolant overshoots its stations; use pchip interpolation in descriptor mode"
-            )));
+            return Err(SweepError::Overshoot { descriptor: name, measured: got, requested: want, interp });
         }
     }
     Ok((loft, r))

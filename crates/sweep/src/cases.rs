@@ -297,7 +297,7 @@ pub fn station_frames(
     }
     .map_err(|e| SweepError::input("stations.origin", "", e.to_string()))?;
     let knots = cl.knot_arc_lengths();
-    let frames = cl.frames(&knots, frame).map_err(|e| SweepError::Geometry(e.to_string()))?;
+    let frames = cl.frames(&knots, frame).map_err(SweepError::SectionFrames)?;
     Ok((cl, knots, frames))
 }
 
@@ -542,8 +542,8 @@ pub fn patient(
     let mut s: Vec<f64> = wall.s.iter().chain(&lumen.s).copied().collect();
     s.sort_by(f64::total_cmp);
     s.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * length);
-    let wall_f = Hermite::new(&wall.s, &wall.r, interp);
-    let lumen_f = Hermite::new(&lumen.s, &lumen.r, interp);
+    let wall_f = Hermite::new(&wall.s, &wall.r, interp)?;
+    let lumen_f = Hermite::new(&lumen.s, &lumen.r, interp)?;
     let mut clipped = Vec::new();
     let mut stations = Vec::with_capacity(s.len());
     for (i, &si) in s.iter().enumerate() {

@@ -15,6 +15,8 @@
 //! Both pass through every station value exactly (to round-off), which is the point of the
 //! whole design: AneuPy's approximating fit does not.
 
+use std::fmt;
+
 /// Which slopes the Hermite interpolant takes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Interp {
@@ -23,7 +25,77 @@ pub enum Interp {
     C2,
 }
 
+/// Why interpolation data cannot be used. Each message names the offending entry.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InterpError {
+    /// Fewer than two knots.
+    ///
+    /// How to fix: give at least two stations (or profile rows).
+    TooFewKnots { knots: usize },
+    /// The values (or slopes) are not one per knot.
+    ///
+    /// How to fix: pass slices of equal length.
+    LengthMismatch { what: &'static str, knots: usize, got: usize },
+    /// Knot `index` is not above the knot before it.
+    ///
+    /// How to fix: sort the knots and remove repeated samples.
+    NotIncreasing { index: usize, previous: f64, knot: f64 },
+    /// Entry `index` of `what` (knots, values or slopes) is NaN or infinite.
+    NonFinite { what: &'static str, index: usize, value: f64 },
+}
+
+impl fmt::Display for InterpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InterpError::TooFewKnots { knots } => {
+                write!(f, "{knots} knots given; an interpolant needs at least two (two stations or rows)")
+            }
+            InterpError::LengthMismatch { what, knots, got } => {
+                write!(f, "{knots} knots but {got} {what}; give one per knot")
+            }
+            InterpError::NotIncreasing { index, previous, knot } => write!(
+                f,
+                "knot {index} = {knot} does not follow knot {} = {previous}: knots must be finite and strictly increasing; remove repeated samples",
+                index.saturating_sub(1)
+            ),
+            InterpError::NonFinite { what, index, value } => {
+                write!(f, "{what} {index} is {value}; every entry must be a finite number")
+            }
+        }
+    }
+}
+
+impl std::error::Error for InterpError {}
+
+/// Checks knots `x` (at least two, finite, strictly increasing) and the per-knot series that
+/// go with them (`(name, values)`: one finite value per knot).
+pub fn check_knots(x: &[f64], series: &[(&'static str, &[f64])]) -> Result<(), InterpError> {
+    if x.len() < 2 {
+        return Err(InterpError::TooFewKnots { knots: x.len() });
+    }
+    for &(what, v) in series {
+        if v.len() != x.len() {
+            return Err(InterpError::LengthMismatch { what, knots: x.len(), got: v.len() });
+        }
+    }
+    if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        return Err(InterpError::NonFinite { what: "knot", index, value: x[index] });
+    }
+    if let Some(i) = x.windows(2).position(|w| w[0] >= w[1]) {
+        return Err(InterpError::NotIncreasing { index: i + 1, previous: x[i], knot: x[i + 1] });
+    }
+    for &(what, v) in series {
+        if let Some(index) = v.iter().position(|v| !v.is_finite()) {
+            return Err(InterpError::NonFinite { what, index, value: v[index] });
+        }
+    }
+    Ok(())
+}
+
 /// A piecewise cubic Hermite function of arc length.
+///
+/// The fields are what [`Hermite::new`] computed; evaluating a value whose fields were edited
+/// into different lengths panics on the indexing (build it with `new`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Hermite {
     pub x: Vec<f64>,
@@ -32,15 +104,16 @@ pub struct Hermite {
 }
 
 impl Hermite {
-    /// `x` strictly increasing, at least two knots (checked by the caller, which knows which
-    /// input field to name in the error).
-    pub fn new(x: &[f64], y: &[f64], kind: Interp) -> Hermite {
-        assert!(x.len() >= 2 && x.len() == y.len());
+    /// The interpolant of values `y` at knots `x`: at least two knots, finite and strictly
+    /// increasing, one finite value per knot. The sweep checks its stations first, naming the
+    /// input field; this check is what keeps any other caller from a panic or a NaN curve.
+    pub fn new(x: &[f64], y: &[f64], kind: Interp) -> Result<Hermite, InterpError> {
+        check_knots(x, &[("values", y)])?;
         let d = match kind {
             Interp::Pchip => pchip_slopes(x, y),
             Interp::C2 => natural_spline_slopes(x, y),
         };
-        Hermite { x: x.to_vec(), y: y.to_vec(), d }
+        Ok(Hermite { x: x.to_vec(), y: y.to_vec(), d })
     }
 
     fn interval(&self, s: f64) -> usize {
@@ -186,7 +259,7 @@ mod tests {
     fn reproduces_every_station() {
         let (x, y) = manual_lumen();
         for kind in [Interp::Pchip, Interp::C2] {
-            let f = Hermite::new(&x, &y, kind);
+            let f = Hermite::new(&x, &y, kind).unwrap();
             for (xi, yi) in x.iter().zip(&y) {
                 assert!((f.eval(*xi) - yi).abs() <= 1e-12 * yi.abs());
             }
@@ -196,7 +269,7 @@ mod tests {
     #[test]
     fn pchip_keeps_equal_stations_and_monotone_runs() {
         let (x, y) = manual_lumen();
-        let f = Hermite::new(&x, &y, Interp::Pchip);
+        let f = Hermite::new(&x, &y, Interp::Pchip).unwrap();
         for k in 0..=2000 {
             let s = 100.0 * k as f64 / 2000.0;
             let v = f.eval(s);
@@ -219,7 +292,7 @@ mod tests {
         // The natural spline rings below the neck radius next to the step; this is the
         // documented reason it is not the default.
         let (x, y) = manual_lumen();
-        let f = Hermite::new(&x, &y, Interp::C2);
+        let f = Hermite::new(&x, &y, Interp::C2).unwrap();
         let min = (0..=1000).map(|k| f.eval(0.1 * k as f64)).fold(f64::MAX, f64::min);
         assert!(min < 4.5 - 1e-3, "expected undershoot, min {min}");
     }
@@ -228,7 +301,7 @@ mod tests {
     fn derivative_matches_finite_differences_and_is_continuous() {
         let (x, y) = manual_lumen();
         for kind in [Interp::Pchip, Interp::C2] {
-            let f = Hermite::new(&x, &y, kind);
+            let f = Hermite::new(&x, &y, kind).unwrap();
             for k in 1..200 {
                 let s = 0.5 * k as f64 + 0.013;
                 let h = 1e-6;
@@ -246,12 +319,30 @@ mod tests {
     #[test]
     fn c2_is_twice_continuously_differentiable() {
         let (x, y) = manual_lumen();
-        let f = Hermite::new(&x, &y, Interp::C2);
+        let f = Hermite::new(&x, &y, Interp::C2).unwrap();
         let h = 1e-4;
         for &xi in &x[1..x.len() - 1] {
             let left = (f.derivative(xi - 1e-9) - f.derivative(xi - h)) / (h - 1e-9);
             let right = (f.derivative(xi + h) - f.derivative(xi + 1e-9)) / (h - 1e-9);
             assert!((left - right).abs() < 1e-2, "C2 broken at {xi}: {left} vs {right}");
         }
+    }
+
+    #[test]
+    fn bad_knots_are_refused_with_the_entry() {
+        let k = Interp::Pchip;
+        assert_eq!(Hermite::new(&[1.0], &[1.0], k), Err(InterpError::TooFewKnots { knots: 1 }));
+        assert_eq!(
+            Hermite::new(&[0.0, 1.0], &[1.0], k),
+            Err(InterpError::LengthMismatch { what: "values", knots: 2, got: 1 })
+        );
+        let e = Hermite::new(&[0.0, 1.0, 1.0], &[0.0; 3], Interp::C2).unwrap_err();
+        assert_eq!(e, InterpError::NotIncreasing { index: 2, previous: 1.0, knot: 1.0 });
+        assert!(e.to_string().contains("strictly increasing"), "{e}");
+        assert!(matches!(Hermite::new(&[0.0, f64::NAN], &[0.0; 2], k), Err(InterpError::NonFinite { what: "knot", .. })));
+        assert!(matches!(
+            Hermite::new(&[0.0, 1.0], &[0.0, f64::INFINITY], k),
+            Err(InterpError::NonFinite { what: "values", index: 1, .. })
+        ));
     }
 }

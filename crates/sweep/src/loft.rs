@@ -19,7 +19,7 @@
 //! `AngleTable`, one interpolant per angle and boundary, built once per model.
 
 use crate::error::SweepError;
-use crate::interp::{Hermite, Interp};
+use crate::interp::{Hermite, Interp, InterpError};
 use crate::section::Station;
 use centerline::{Centerline, Frame, FrameMode};
 use glam::{DVec2, DVec3};
@@ -105,10 +105,10 @@ impl Loft {
         }
         let s: Vec<f64> = stations.iter().map(|st| st.s).collect();
         let series = |f: &dyn Fn(&Station) -> f64| -> Vec<f64> { stations.iter().map(f).collect() };
-        let center_u = Hermite::new(&s, &series(&|st| st.center.x), interp);
-        let center_v = Hermite::new(&s, &series(&|st| st.center.y), interp);
+        let center_u = Hermite::new(&s, &series(&|st| st.center.x), interp)?;
+        let center_v = Hermite::new(&s, &series(&|st| st.center.y), interp)?;
         let round = stations.iter().all(|st| st.boundaries.iter().all(|b| b.is_circle()));
-        let (outer, thickness) = interpolants_at(&stations, interp, 0.0);
+        let (outer, thickness) = interpolants_at(&stations, interp, 0.0)?;
         Ok(Loft { centerline, frame_mode, interp, stations, center_u, center_v, round, outer, thickness, vessel: None })
     }
 
@@ -152,7 +152,7 @@ impl Loft {
         } else {
             Centerline::interpolate(&all)
         }
-        .map_err(|e| SweepError::Geometry(format!("extended centerline: {e}")))?;
+        .map_err(SweepError::ExtendedCenterline)?;
         let (s0, s1) = if cl.is_straight() {
             (e_in, e_in + l)
         } else {
@@ -208,8 +208,13 @@ impl Loft {
         if self.round {
             return AngleTable { n, entries: vec![(self.outer.clone(), self.thickness.clone())] };
         }
+        // The stations passed `Loft::new`, which checks their arc lengths and, on its rays, that
+        // every radius is finite; the shapes' radial functions are finite at every angle then.
         let entries = (0..n)
-            .map(|j| interpolants_at(&self.stations, self.interp, std::f64::consts::TAU * j as f64 / n as f64))
+            .map(|j| {
+                interpolants_at(&self.stations, self.interp, std::f64::consts::TAU * j as f64 / n as f64)
+                    .expect("the stations were checked by Loft::new")
+            })
             .collect();
         AngleTable { n, entries }
     }
@@ -269,16 +274,16 @@ impl Loft {
 }
 
 /// The outer radius and thickness interpolants of the stations' shapes at angle theta.
-fn interpolants_at(stations: &[Station], interp: Interp, theta: f64) -> (Hermite, Vec<Hermite>) {
+fn interpolants_at(stations: &[Station], interp: Interp, theta: f64) -> Result<(Hermite, Vec<Hermite>), InterpError> {
     let nb = stations[0].boundaries.len();
     let s: Vec<f64> = stations.iter().map(|st| st.s).collect();
     let r: Vec<Vec<f64>> =
         stations.iter().map(|st| st.boundaries.iter().map(|b| b.radius_at(theta)).collect()).collect();
-    let outer = Hermite::new(&s, &r.iter().map(|ri| ri[nb - 1]).collect::<Vec<_>>(), interp);
+    let outer = Hermite::new(&s, &r.iter().map(|ri| ri[nb - 1]).collect::<Vec<_>>(), interp)?;
     let thickness = (0..nb - 1)
         .map(|j| Hermite::new(&s, &r.iter().map(|ri| ri[j + 1] - ri[j]).collect::<Vec<_>>(), interp))
-        .collect();
-    (outer, thickness)
+        .collect::<Result<_, _>>()?;
+    Ok((outer, thickness))
 }
 
 /// Boundary radii from the outer radius inwards. The C2 option may ring below zero next to a

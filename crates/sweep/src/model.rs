@@ -290,7 +290,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     let fine_frames = loft
         .centerline
         .frames(&fine, loft.frame_mode)
-        .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
+        .map_err(SweepError::Frames)?;
     check_fold(loft, stack, &table, &fine, &fine_frames, tol)?;
     if loft.frame_mode == FrameMode::RotationMinimising {
         // The samples above can straddle a curvature peak; check the peak of every ring
@@ -299,7 +299,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
         let peak_frames = loft
             .centerline
             .frames(&peaks, loft.frame_mode)
-            .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
+            .map_err(SweepError::Frames)?;
         check_fold(loft, stack, &table, &peaks, &peak_frames, tol)?;
     }
     let frames: Vec<Frame> = fine_frames.iter().step_by(SUB).cloned().collect();
@@ -338,12 +338,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     for k in 0..nr {
         for j in 0..n {
             if !(radius(k, 0, j) > tol.zero_thickness) {
-                return Err(SweepError::Geometry(format!(
-                    "the lumen radius is {} mm at arc length {} mm, angle {:.2} deg; it must stay positive (thinner wall layers or a larger radius fix it)",
-                    radius(k, 0, j),
-                    rings[k],
-                    angle_deg(j, n)
-                )));
+                return Err(SweepError::NonPositiveLumen { radius: radius(k, 0, j), s: rings[k], angle_deg: angle_deg(j, n) });
             }
         }
     }
@@ -373,13 +368,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
                 let along = k > 0 && k + 1 < nr && !zero(k - 1, b, j) && !zero(k + 1, b, j);
                 let around = n > 2 && !zero(k, b, (j + n - 1) % n) && !zero(k, b, (j + 1) % n);
                 if along || around {
-                    return Err(SweepError::Geometry(format!(
-                        "layer {} has zero thickness at arc length {} mm, angle {:.2} deg, but not on either side {}; it would pinch into a non-manifold surface. Give it zero thickness over an interval (two neighbouring stations, or a wider angle) or a small positive thickness",
-                        stack.regions[b].name(),
-                        rings[k],
-                        angle_deg(j, n),
-                        if along { "along the vessel" } else { "around it" }
-                    )));
+                    return Err(SweepError::Pinch { layer: stack.regions[b], s: rings[k], angle_deg: angle_deg(j, n), along });
                 }
             }
         }
@@ -552,12 +541,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     let n_pool = model.positions.len();
     for i in 0..model.regions.len() {
         let region = model.regions[i].region;
-        let fail = |e: String| {
-            SweepError::Geometry(format!(
-                "region {} is not a closed oriented surface where its layer thins out ({e}); its zero-thickness pattern is too ragged for the grid. Use a wider thrombus, a finer --segments, or --ilt-cutoff",
-                region.name()
-            ))
-        };
+        let fail = |detail: String| SweepError::RaggedLayer { region, detail };
         if cfg!(debug_assertions) {
             let (mesh, _) = model.region_mesh(i);
             aneumesh_core::check_closed_oriented(&mesh).map_err(|e| fail(e.to_string()))?;
@@ -686,10 +670,7 @@ fn check_fold(
             FrameMode::FixedZ => {
                 let t = loft.centerline.tangent(s[k]);
                 if t.z <= tol.fold_margin {
-                    return Err(SweepError::Geometry(format!(
-                        "horizontal sections (--normal z) need a centerline that rises in z, but at arc length {:.3} mm its tangent has z component {:.3}; use --normal tangent",
-                        s[k], t.z
-                    )));
+                    return Err(SweepError::NotRising { s: s[k], tangent_z: t.z });
                 }
             }
             FrameMode::RotationMinimising => {
@@ -722,10 +703,7 @@ fn check_fold(
                         .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a })
                 };
                 if kappa * reach >= 1.0 - tol.fold_margin {
-                    return Err(SweepError::Geometry(format!(
-                        "the sweep would fold on the inner side of the bend at arc length {:.3} mm: the outer wall reaches {:.3} mm from the centerline (radius {:.3} mm) but the radius of curvature there is {:.3} mm. Smooth the centerline, reduce the radii, or use --normal z",
-                        s[k], reach, r, 1.0 / kappa
-                    )));
+                    return Err(SweepError::Fold { s: s[k], reach, radius: r, radius_of_curvature: 1.0 / kappa });
                 }
             }
         }
@@ -768,7 +746,7 @@ fn loft_region_volumes(
     let frames = loft
         .centerline
         .frames(&s, loft.frame_mode)
-        .map_err(|e| SweepError::Geometry(format!("centerline frames: {e}")))?;
+        .map_err(SweepError::Frames)?;
     let nb = stack.boundaries.len();
     let lb = loft.boundary_count();
     // The grid's rays (the table's even angles): the trapezoid rule on them is already far

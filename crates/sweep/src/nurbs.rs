@@ -11,8 +11,9 @@
 //! Control points are homogeneous, `(x w, y w, z w, w)`, as in Piegl and Tiller, "The NURBS
 //! Book" (2nd ed., 1997), section 4.2; a scalar curve is stored with y = z = 0 and w = 1.
 //!
-//! This module depends on `glam` and `std` only.
+//! This module depends on `glam`, `std` and the knot checks of [`crate::interp`] only.
 
+use crate::interp::{check_knots, InterpError};
 use glam::{DVec3, DVec4};
 use std::f64::consts::{FRAC_PI_2, SQRT_2, TAU};
 
@@ -133,22 +134,12 @@ impl NurbsCurve {
     /// `y_0, y_0 + h_0 d_0 / 3, y_1 - h_0 d_1 / 3, y_1 + h_1 d_1 / 3, ..., y_n - h_{n-1} d_n / 3, y_n`,
     /// `2 n + 2` of them for `n` intervals, on the knots `x_0 x4, x_1 x2, ..., x_{n-1} x2, x_n x4`.
     ///
-    /// # Panics
-    /// If fewer than two knots are given, the three slices differ in length, or the knots are
-    /// not finite and strictly increasing (repeated arc-length samples must be removed first).
-    pub fn from_hermite(x: &[f64], y: &[f64], d: &[f64]) -> NurbsCurve {
-        assert!(x.len() >= 2, "a Hermite curve needs at least two knots, got {}", x.len());
-        assert!(
-            y.len() == x.len() && d.len() == x.len(),
-            "knots, values and slopes must have the same length ({}, {}, {})",
-            x.len(),
-            y.len(),
-            d.len()
-        );
-        assert!(
-            x.iter().all(|v| v.is_finite()) && x.windows(2).all(|w| w[0] < w[1]),
-            "Hermite knots must be finite and strictly increasing; remove repeated samples"
-        );
+    /// # Errors
+    /// If fewer than two knots are given, the three slices differ in length, the knots are not
+    /// finite and strictly increasing (repeated arc-length samples must be removed first), or a
+    /// value or slope is not finite: the checks of [`crate::Hermite::new`].
+    pub fn from_hermite(x: &[f64], y: &[f64], d: &[f64]) -> Result<NurbsCurve, InterpError> {
+        check_knots(x, &[("values", y), ("slopes", d)])?;
         let n = x.len() - 1;
         let mut knots = Vec::with_capacity(2 * n + 6);
         knots.extend([x[0]; 4]);
@@ -166,7 +157,7 @@ impl NurbsCurve {
             control.push(scalar(y[i + 1] - h * d[i + 1] / 3.0));
         }
         control.push(scalar(y[n]));
-        NurbsCurve { degree: 3, knots, control }
+        Ok(NurbsCurve { degree: 3, knots, control })
     }
 
     /// The full circle of radius `r` about `center` in the plane spanned by the orthonormal
@@ -287,7 +278,7 @@ mod tests {
     #[test]
     fn hermite_nurbs_reproduces_the_hermite_cubic_everywhere() {
         let (x, y, d) = profile();
-        let c = NurbsCurve::from_hermite(&x, &y, &d);
+        let c = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         assert_eq!(c.degree, 3);
         assert_eq!(c.control.len(), 2 * (x.len() - 1) + 2);
         assert_eq!(c.knots.len(), c.control.len() + 4);
@@ -310,7 +301,7 @@ mod tests {
 
     #[test]
     fn hermite_with_two_knots_is_one_cubic() {
-        let c = NurbsCurve::from_hermite(&[2.0, 5.0], &[1.0, -1.0], &[4.0, 4.0]);
+        let c = NurbsCurve::from_hermite(&[2.0, 5.0], &[1.0, -1.0], &[4.0, 4.0]).unwrap();
         assert_eq!(c.knots, vec![2.0, 2.0, 2.0, 2.0, 5.0, 5.0, 5.0, 5.0]);
         assert_eq!(c.control.iter().map(|p| p.x).collect::<Vec<_>>(), vec![1.0, 5.0, -5.0, -1.0]);
         for k in 0..=30 {
@@ -331,7 +322,7 @@ mod tests {
     #[test]
     fn hermite_nurbs_is_c1_at_interior_knots_with_the_given_slopes() {
         let (x, y, d) = profile();
-        let c = NurbsCurve::from_hermite(&x, &y, &d);
+        let c = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         let h = 1e-5;
         for i in 1..x.len() - 1 {
             let (left, right) = one_sided_slopes(|t| c.eval_scalar(t), x[i], h);
@@ -353,7 +344,7 @@ mod tests {
     #[test]
     fn de_boor_agrees_with_the_basis_function_sum() {
         let (x, y, d) = profile();
-        let hermite = NurbsCurve::from_hermite(&x, &y, &d);
+        let hermite = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         let circle = NurbsCurve::circle(DVec3::new(1.0, 2.0, 3.0), DVec3::X, DVec3::Y, 4.0);
         // Degree 4 on a non-uniform knot vector with a triple interior knot, rational.
         let quartic = NurbsCurve {
@@ -384,7 +375,7 @@ mod tests {
     #[test]
     fn parameters_outside_the_domain_are_clamped() {
         let (x, y, d) = profile();
-        let c = NurbsCurve::from_hermite(&x, &y, &d);
+        let c = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         assert_eq!(c.eval_scalar(-5.0), c.eval_scalar(0.0));
         assert_eq!(c.eval_scalar(1e9), c.eval_scalar(41.5));
         assert_eq!(c.eval_scalar(41.5), 9.5);
@@ -450,8 +441,17 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "strictly increasing")]
-    fn hermite_rejects_repeated_knots() {
-        NurbsCurve::from_hermite(&[0.0, 1.0, 1.0], &[0.0, 1.0, 2.0], &[0.0; 3]);
+    fn hermite_rejects_bad_knots_and_data() {
+        let e = NurbsCurve::from_hermite(&[0.0, 1.0, 1.0], &[0.0, 1.0, 2.0], &[0.0; 3]).unwrap_err();
+        assert!(e.to_string().contains("strictly increasing"), "{e}");
+        assert_eq!(NurbsCurve::from_hermite(&[0.0], &[0.0], &[0.0]), Err(InterpError::TooFewKnots { knots: 1 }));
+        assert_eq!(
+            NurbsCurve::from_hermite(&[0.0, 1.0], &[0.0, 1.0], &[0.0]),
+            Err(InterpError::LengthMismatch { what: "slopes", knots: 2, got: 1 })
+        );
+        assert!(matches!(
+            NurbsCurve::from_hermite(&[0.0, 1.0], &[0.0, 1.0], &[f64::NAN, 0.0]),
+            Err(InterpError::NonFinite { what: "slopes", index: 0, .. })
+        ));
     }
 }

@@ -304,7 +304,8 @@ fn c2_matches_or_is_refused() {
     // does not, the measured descriptors must really match.
     for c in cases() {
         match sac_from_descriptors(&c.req, Interp::C2, &Resolution::default()) {
-            Err(SweepError::Geometry(m)) => {
+            Err(e @ SweepError::Overshoot { .. }) => {
+                let m = e.to_string();
                 eprintln!("c2 {}: {m}", c.name);
                 assert!(m.contains("pchip"), "{m}")
             }

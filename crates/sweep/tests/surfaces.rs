@@ -253,7 +253,11 @@ fn fold_check_fires_exactly_at_the_radius_of_curvature() {
     let rho = 1.0 / kmax;
     assert!(build_model(&arc_loft(30.0, rho * 0.98), &stack, &res, &Tolerances::default()).is_ok());
     match build_model(&arc_loft(30.0, rho * 1.02), &stack, &res, &Tolerances::default()) {
-        Err(SweepError::Geometry(m)) => assert!(m.contains("fold") && m.contains("radius of curvature"), "{m}"),
+        Err(e @ SweepError::Fold { .. }) => {
+            assert!(!e.is_input());
+            let m = e.to_string();
+            assert!(m.contains("fold") && m.contains("radius of curvature"), "{m}")
+        }
         other => panic!("expected a fold error, got {other:?}"),
     }
 }
@@ -291,7 +295,7 @@ fn sampled_surface_is_the_nurbs_sweep() {
     let p = IdealizedParams { wall_thickness_ilt: 3.0, ..Default::default() };
     let loft = cases::idealized(&p, Interp::Pchip).unwrap();
     let splines: Vec<NurbsCurve> =
-        loft.profile_hermites().iter().map(|(_, h)| NurbsCurve::from_hermite(&h.x, &h.y, &h.d)).collect();
+        loft.profile_hermites().iter().map(|(_, h)| NurbsCurve::from_hermite(&h.x, &h.y, &h.d).unwrap()).collect();
     let m = build_model(&loft, &RegionSet::Layered.stack(), &Resolution::default(), &Tolerances::default()).unwrap();
     for (k, &s) in m.rings.iter().enumerate() {
         // Boundary radii from the B-splines: the outer size minus the thicknesses outside.

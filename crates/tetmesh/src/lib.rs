@@ -5,7 +5,9 @@
 //! sampled loft) and the `Loft` itself (for curved quadratic nodes); it never searches for
 //! neighbours or intersections, because the structure of the sweep gives them.
 
+pub mod error;
 pub mod mesher;
 pub mod quality;
 
+pub use error::MeshError;
 pub use mesher::{mesh_volume, BoundaryLayer, Element, VolumeOptions};

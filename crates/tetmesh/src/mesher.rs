@@ -38,7 +38,8 @@ use aneumesh_core::{CellBlock, CellKind, FaceBlock, FaceKind, FaceTag, Region, V
 use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use sweep::caps::{triangulate_cap, CapInput};
-use sweep::{Loft, Model, SweepError};
+use crate::error::MeshError;
+use sweep::{Loft, Model};
 
 /// Which elements to build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -124,22 +125,22 @@ fn row_region(rows: &[Row], r: usize, regions: &[Region]) -> Region {
     }
 }
 
-fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), SweepError> {
+fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
     if opts.wall_layers == 0 {
-        return Err(SweepError::input("wall_layers", 0, "give at least 1 element through each wall layer"));
+        return Err(MeshError::input("wall_layers", 0, "give at least 1 element through each wall layer"));
     }
     if opts.ilt_layers == Some(0) {
-        return Err(SweepError::input("ilt_layers", 0, "give at least 1 element through the thrombus"));
+        return Err(MeshError::input("ilt_layers", 0, "give at least 1 element through the thrombus"));
     }
     if let Some(bl) = opts.boundary_layer {
         if !(bl.first_height.is_finite() && bl.first_height > 0.0) {
-            return Err(SweepError::input("bl_first_height", bl.first_height, "must be a positive height in mm"));
+            return Err(MeshError::input("bl_first_height", bl.first_height, "must be a positive height in mm"));
         }
         if !(bl.growth.is_finite() && bl.growth >= 1.0) {
-            return Err(SweepError::input("bl_growth", bl.growth, "the growth ratio must be at least 1"));
+            return Err(MeshError::input("bl_growth", bl.growth, "the growth ratio must be at least 1"));
         }
         if bl.count == 0 {
-            return Err(SweepError::input(
+            return Err(MeshError::input(
                 "bl_count",
                 0,
                 "give at least 1 boundary layer, or leave the boundary layer out",
@@ -152,7 +153,7 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), SweepError> {
             .fold(f64::INFINITY, f64::min);
         // Leave at least a fifth of the radius for the core, or its elements get squeezed.
         if total >= 0.8 * r_min {
-            return Err(SweepError::input(
+            return Err(MeshError::input(
                 "bl_first_height",
                 bl.first_height,
                 format!(
@@ -166,7 +167,7 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), SweepError> {
 }
 
 /// Meshes the whole model (every region of its stack) into one conforming volume mesh.
-pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<VolumeMesh, SweepError> {
+pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<VolumeMesh, MeshError> {
     validate(opts, model)?;
     let n = model.segments;
     let nb = model.stack.boundaries.len();
@@ -398,7 +399,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
                     let top = q.map(|t| node(k + 1, t));
                     let collapsed = |f: [u32; 4]| f[0] == f[3] && f[1] == f[2];
                     if [b, top].iter().any(|f| (f[0] == f[3]) != (f[1] == f[2])) {
-                        return Err(SweepError::input(
+                        return Err(MeshError::input(
                             "volume",
                             "hex8",
                             "a layer that ends part of the way round (an eccentric thrombus) needs tetrahedra at its edge; use --volume tet4 or tet10",
@@ -444,9 +445,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         }
     }
     if bad > 0 {
-        return Err(SweepError::Geometry(format!(
-            "{bad} elements would have zero or negative volume; the sweep bends too sharply for its ring spacing. Use a smaller --edge-length"
-        )));
+        return Err(MeshError::Inverted { count: bad });
     }
 
     // Tagged faces: tube surfaces of every boundary (interfaces included), then caps.
@@ -530,7 +529,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         }
     }
     if opts.element == Element::Tet10 {
-        make_quadratic(&mut mesh, &info, loft, model);
+        make_quadratic(&mut mesh, &info, loft, model)?;
     }
     Ok(mesh)
 }
@@ -587,14 +586,14 @@ fn hex_volume(nodes: &[DVec3], h: &[u32; 8]) -> f64 {
 }
 
 /// Adds mid-edge nodes (VTK Tet10 order: 01, 12, 02, 03, 13, 23) and turns faces into Tri6.
-fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, model: &Model) {
+fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, model: &Model) -> Result<(), MeshError> {
     let n = model.segments as i64;
     let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
     // Mid-edge nodes moved onto a curved surface, with their straight midpoints.
     let mut curved: Vec<(u32, DVec3)> = Vec::new();
     // Frames at ring midpoints, for edges between neighbouring rings.
     let mid_s: Vec<f64> = model.rings.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    let mid_frames = loft.centerline.frames(&mid_s, loft.frame_mode).expect("midpoints lie on the centerline");
+    let mid_frames = loft.centerline.frames(&mid_s, loft.frame_mode).map_err(MeshError::Frames)?;
     let mut midpoint = |a: u32, b: u32, nodes: &mut Vec<DVec3>| -> u32 {
         let key = (a.min(b), a.max(b));
         if let Some(&m) = mid.get(&key) {
@@ -665,6 +664,7 @@ fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, 
     }
     straighten_invalid(mesh, &mut nodes, &curved);
     mesh.nodes = nodes;
+    Ok(())
 }
 
 /// A curved mid-edge node bows its edge by up to the surface's sagitta; on an element thinner

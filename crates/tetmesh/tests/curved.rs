@@ -279,7 +279,8 @@ fn fold_check_fires_exactly_where_the_outer_layer_reaches_the_radius_of_curvatur
         check_surfaces(&inside);
         let r = rho * (1.0 + 1e-5);
         match with_outer(r) {
-            Err(SweepError::Geometry(msg)) => {
+            Err(e @ SweepError::Fold { .. }) => {
+                let msg = e.to_string();
                 assert!(msg.contains("fold"), "{msg}");
                 // The arc length named (to 3 decimals) is where the curvature is largest (s = 0 or L
                 // when the maximum is at both ends).
@@ -348,7 +349,7 @@ fn fold_check_sees_a_curvature_peak_between_samples() {
     let stack = LayerStack { boundaries: vec![0], regions: vec![Region::Lumen] };
     let got = build_model(&tube(&cl, 1.0015 / k_max), &stack, &Resolution::default(), &Tolerances::default());
     assert!(
-        matches!(got, Err(SweepError::Geometry(ref m)) if m.contains("fold")),
+        matches!(got, Err(ref e @ SweepError::Fold { .. }) if e.to_string().contains("fold")),
         "accepted a tube beyond the radius of curvature"
     );
 }

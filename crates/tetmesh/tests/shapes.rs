@@ -14,7 +14,7 @@ use sweep::cases::{self, IdealizedParams, PatientInput, SacShape, SectionInput};
 use sweep::section::crescent;
 use sweep::{build_model, Interp, LayerStack, Loft, Model, Resolution, Shape, Station, SweepError};
 use tetmesh::mesher::tet10_valid;
-use tetmesh::{mesh_volume, Element, VolumeOptions};
+use tetmesh::{mesh_volume, Element, MeshError, VolumeOptions};
 
 mod common;
 use common::{arch_points, check_hexes, check_tets};
@@ -289,7 +289,7 @@ fn eccentric_and_elliptic_volume_meshes_conform() {
     }
     // Hexahedra cannot end a layer part of the way round; the error says what to use.
     match mesh_volume(&loft, &m, &VolumeOptions { element: Element::Hex8, ..Default::default() }) {
-        Err(SweepError::Input { reason, .. }) => assert!(reason.contains("tet4"), "{reason}"),
+        Err(MeshError::Input { reason, .. }) => assert!(reason.contains("tet4"), "{reason}"),
         other => panic!("expected an input error, got {:?}", other.map(|v| v.cell_count())),
     }
 
@@ -424,7 +424,7 @@ fn the_fold_check_sees_which_way_an_ellipse_points() {
     // it points into the bend (rotation 0: along the frame normal, in the bend's plane), and
     // only 8 mm when it points out of the plane.
     match elliptic_arch(0.0, 29.0) {
-        Err(SweepError::Geometry(msg)) => assert!(msg.contains("fold"), "{msg}"),
+        Err(e @ SweepError::Fold { .. }) => assert!(e.to_string().contains("fold"), "{e}"),
         other => panic!("expected the fold error, got {:?}", other.map(|m| m.1.segments)),
     }
     let (_, m) = elliptic_arch(0.5 * PI, 29.0).unwrap();

@@ -5,8 +5,8 @@
 use aneumesh_core::volume::tet_volume;
 use aneumesh_core::{CellKind, FaceKind, FaceTag, Region, Tolerances};
 use sweep::cases::{self, IdealizedParams, RegionSet};
-use sweep::{build_model, Interp, Loft, Model, Resolution, SweepError};
-use tetmesh::{mesh_volume, BoundaryLayer, Element, VolumeOptions};
+use sweep::{build_model, Interp, Loft, Model, Resolution};
+use tetmesh::{mesh_volume, BoundaryLayer, Element, MeshError, VolumeOptions};
 
 fn case(p: &IdealizedParams, set: RegionSet, res: &Resolution) -> (Loft, Model) {
     let loft = cases::idealized(p, Interp::Pchip).unwrap();
@@ -156,7 +156,11 @@ fn bad_mesh_settings_are_rejected() {
     ];
     for (o, field) in bad {
         match mesh_volume(&loft, &model, &o) {
-            Err(SweepError::Input { field: f, .. }) => assert_eq!(f, field),
+            Err(e @ MeshError::Input { .. }) => {
+                assert!(e.is_input());
+                let MeshError::Input { field: f, .. } = e else { unreachable!() };
+                assert_eq!(f, field)
+            }
             other => panic!("{field}: {other:?}"),
         }
     }
