@@ -46,7 +46,7 @@ mod vtk;
 mod vtkdata;
 
 pub use obj::obj;
-pub use output::OutputSet;
+pub use output::{FileNameError, OutputSet};
 pub use stl::{stl_ascii, stl_binary};
 pub use vtk::{vtk_legacy, vtp};
 
@@ -72,8 +72,9 @@ pub fn default_face_name(id: u32) -> String {
     }
 }
 
-/// Why a [`Surface`] cannot be written. Every writer checks this first and panics on it (a
-/// caller's bug, not a user's); the CLI calls [`Surface::validate`] itself to report it.
+/// Why a [`Surface`] cannot be written. Every writer checks this first and returns it, so an
+/// invalid surface is reported with its cause instead of producing a file some solver rejects
+/// (or, worse, silently misreads) later.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SurfaceError {
     /// The region name is empty or contains whitespace or control characters.
@@ -208,13 +209,6 @@ impl Surface<'_> {
         Ok(())
     }
 
-    /// The writers' entry check. A writer returns bytes, not a `Result`, so an invalid surface
-    /// is a programming error here; the message still says what is wrong and how to fix it.
-    fn expect_valid(&self) {
-        if let Err(e) = self.validate() {
-            panic!("aneumesh-io: cannot write surface `{}`: {e}", self.name);
-        }
-    }
 }
 
 /// The triangles of each face tag, tags in ascending id order and triangles in mesh order
@@ -299,11 +293,15 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "cannot write surface `lumen`")]
     fn writers_refuse_invalid_surfaces() {
         let mut m = tri();
         m.positions[0].x = f64::INFINITY;
         let s = Surface { name: "lumen", mesh: &m, global_node_ids: &[1, 2, 3], face_name: &default_face_name };
-        let _ = stl_binary(&s);
+        let e = Err(SurfaceError::NonFinite { vertex: 0 });
+        assert_eq!(stl_binary(&s), e);
+        assert_eq!(stl_ascii(&s, true).map(|_| ()), e.clone().map(|_: Vec<u8>| ()));
+        assert_eq!(obj(&s).map(|_| ()), Err(SurfaceError::NonFinite { vertex: 0 }));
+        assert_eq!(vtk_legacy(&s).map(|_| ()), Err(SurfaceError::NonFinite { vertex: 0 }));
+        assert_eq!(vtp(&s, true).map(|_| ()), Err(SurfaceError::NonFinite { vertex: 0 }));
     }
 }

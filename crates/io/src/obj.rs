@@ -1,7 +1,7 @@
 //! Wavefront OBJ.
 
 use crate::num::{push_f64, push_int};
-use crate::{triangles_by_face, Surface};
+use crate::{triangles_by_face, Surface, SurfaceError};
 
 /// Wavefront OBJ: a comment header, `o <name>`, every vertex as `v x y z` in full `f64`
 /// precision, then per face tag (ascending id) `g <face name>` followed by its triangles as
@@ -12,11 +12,11 @@ use crate::{triangles_by_face, Surface};
 /// indices see the same vertex numbering as the other formats. OBJ has no place for integer
 /// attributes, so `GlobalNodeID` is not written; use VTP or legacy VTK when it is needed.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If [`Surface::validate`] fails.
-pub fn obj(s: &Surface) -> String {
-    s.expect_valid();
+/// What [`Surface::validate`] finds.
+pub fn obj(s: &Surface) -> Result<String, SurfaceError> {
+    s.validate()?;
     let m = s.mesh;
     let groups = triangles_by_face(s);
     let mut out = String::with_capacity(128 + 60 * m.positions.len() + 24 * m.triangles.len());
@@ -55,5 +55,5 @@ pub fn obj(s: &Surface) -> String {
             out.push('\n');
         }
     }
-    out
+    Ok(out)
 }

@@ -8,11 +8,40 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// The files of one run, collected in memory and written together by [`OutputSet::commit`].
 ///
 /// Files are committed in the order they were added, and [`OutputSet::file_names`] lists them
-/// in that order.
+/// in that order. A file that cannot be added (see [`OutputSet::add`]) is not staged; the set
+/// remembers the first such refusal and [`OutputSet::commit`] reports it without writing
+/// anything, so a bad name never leaves half a run on disk.
 #[derive(Clone, Debug, Default)]
 pub struct OutputSet {
     files: Vec<(String, Vec<u8>)>,
+    refused: Option<FileNameError>,
 }
+
+/// Why a file was not added to an [`OutputSet`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FileNameError {
+    /// The name is empty, `.` or `..`, or contains a path separator (`/` or `\`) or a NUL byte.
+    ///
+    /// How to fix: give a plain file name; the directory is given to `commit`.
+    NotPlain { name: String },
+    /// A file of this name was added before; the second would silently replace the first.
+    ///
+    /// How to fix: give every file of a run its own name (two regions with one name, say).
+    Duplicate { name: String },
+}
+
+impl std::fmt::Display for FileNameError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FileNameError::NotPlain { name } => {
+                write!(f, "OutputSet::add: {name:?} is not a plain file name (no directories allowed)")
+            }
+            FileNameError::Duplicate { name } => write!(f, "OutputSet::add: {name:?} was added twice"),
+        }
+    }
+}
+
+impl std::error::Error for FileNameError {}
 
 /// Tells apart the temporaries of commits running at the same time in one process (tests, or
 /// a library user writing several cases in parallel); the process id separates processes.
@@ -25,20 +54,33 @@ impl OutputSet {
 
     /// Adds a file, `file_name` relative to the directory given to [`OutputSet::commit`].
     ///
-    /// # Panics
-    ///
-    /// If `file_name` is empty, `.` or `..`, contains a path separator (`/` or `\`) or a NUL
-    /// byte, or was already added. These are bugs in the caller, which builds names from
-    /// region names and extensions, not user input; a duplicate would otherwise mean one
-    /// region's file silently replaces another's. Names differing only in case are accepted,
-    /// although they collide on case-insensitive file systems.
+    /// A name that is empty, `.` or `..`, contains a path separator (`/` or `\`) or a NUL
+    /// byte, or was already added is refused: the file is not staged, and the first refusal is
+    /// kept for [`OutputSet::commit`] to report (and [`OutputSet::refused`] to show). A
+    /// duplicate would otherwise mean one region's file silently replaces another's. Names
+    /// differing only in case are accepted, although they collide on case-insensitive file
+    /// systems. Use [`OutputSet::try_add`] to see a refusal at once.
     pub fn add(&mut self, file_name: &str, bytes: Vec<u8>) {
-        assert!(
-            !file_name.is_empty() && file_name != "." && file_name != ".." && !file_name.contains(['/', '\\', '\0']),
-            "OutputSet::add: {file_name:?} is not a plain file name (no directories allowed)"
-        );
-        assert!(!self.files.iter().any(|(n, _)| n == file_name), "OutputSet::add: {file_name:?} was added twice");
+        if let Err(e) = self.try_add(file_name, bytes) {
+            self.refused.get_or_insert(e);
+        }
+    }
+
+    /// [`OutputSet::add`], returning a refusal instead of keeping it for `commit`.
+    pub fn try_add(&mut self, file_name: &str, bytes: Vec<u8>) -> Result<(), FileNameError> {
+        if file_name.is_empty() || file_name == "." || file_name == ".." || file_name.contains(['/', '\\', '\0']) {
+            return Err(FileNameError::NotPlain { name: file_name.to_string() });
+        }
+        if self.files.iter().any(|(n, _)| n == file_name) {
+            return Err(FileNameError::Duplicate { name: file_name.to_string() });
+        }
         self.files.push((file_name.to_string(), bytes));
+        Ok(())
+    }
+
+    /// The first file that [`OutputSet::add`] refused, if any.
+    pub fn refused(&self) -> Option<&FileNameError> {
+        self.refused.as_ref()
     }
 
     /// The bytes staged under `file_name`, if any (a cohort reuses a case's preview for its
@@ -66,7 +108,13 @@ impl OutputSet {
     /// far are taken back, new ones removed and replaced ones restored from a hard-link backup
     /// taken just before their rename. On a file system without hard links a replaced file
     /// cannot be restored and keeps its new content; the error is still returned.
+    ///
+    /// If [`OutputSet::add`] refused a file, nothing is written (not even the directory) and
+    /// the error has kind `InvalidInput` and the [`FileNameError`] as its inner error.
     pub fn commit(self, dir: &Path) -> io::Result<Vec<PathBuf>> {
+        if let Some(e) = self.refused {
+            return Err(io::Error::new(io::ErrorKind::InvalidInput, e));
+        }
         fs::create_dir_all(dir)
             .map_err(|e| with_context(e, format!("cannot create output directory {}", dir.display())))?;
         let seq = COMMIT_SEQ.fetch_add(1, Ordering::Relaxed);

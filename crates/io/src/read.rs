@@ -33,17 +33,21 @@ pub fn read_stl(bytes: &[u8]) -> Result<TriMesh, String> {
         if bytes.len() < 84 {
             return Err(format!("{} bytes is too short for a binary STL (84-byte header)", bytes.len()));
         }
-        let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
-        if bytes.len() != 84 + 50 * n {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+        // In u64, so that a huge declared count cannot overflow on a 32-bit target.
+        let expected = 84 + 50 * n as u64;
+        if bytes.len() as u64 != expected {
             return Err(format!(
-                "binary STL declares {n} triangles but has {} bytes (expected {})",
-                bytes.len(),
-                84 + 50 * n
+                "binary STL declares {n} triangles but has {} bytes (expected {expected})",
+                bytes.len()
             ));
         }
         for i in 0..n {
             let rec = &bytes[84 + 50 * i..84 + 50 * (i + 1)];
-            let f = |k: usize| f32::from_le_bytes(rec[12 + 4 * k..16 + 4 * k].try_into().unwrap()) as f64;
+            let f = |k: usize| {
+                let b = &rec[12 + 4 * k..16 + 4 * k];
+                f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64
+            };
             tris.push([DVec3::new(f(0), f(1), f(2)), DVec3::new(f(3), f(4), f(5)), DVec3::new(f(6), f(7), f(8))]);
         }
     }
@@ -80,12 +84,12 @@ mod tests {
         let ids = [1, 2, 3, 4];
         let name = |_: u32| "f".to_string();
         let s = Surface { name: "t", mesh: &m, global_node_ids: &ids, face_name: &name };
-        for bytes in [stl_binary(&s), stl_ascii(&s, false).into_bytes()] {
+        for bytes in [stl_binary(&s).unwrap(), stl_ascii(&s, false).unwrap().into_bytes()] {
             let r = read_stl(&bytes).unwrap();
             assert_eq!(r.positions.len(), 4);
             assert_eq!(r.triangles.len(), 4);
             assert!((r.signed_volume() - m.signed_volume()).abs() < 1e-6);
         }
-        assert!(read_stl(&stl_binary(&s)[..100]).is_err());
+        assert!(read_stl(&stl_binary(&s).unwrap()[..100]).is_err());
     }
 }

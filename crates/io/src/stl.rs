@@ -4,7 +4,7 @@
 //! (ASCII, `per_face_solids`), which is how snappyHexMesh and most CAD importers read patches.
 
 use crate::num::push_f64;
-use crate::{triangles_by_face, Surface};
+use crate::{triangles_by_face, Surface, SurfaceError};
 use aneumesh_core::DVec3;
 
 /// The unit outward normal of triangle `t`, computed in f64 from the exact geometry; zero for
@@ -23,11 +23,11 @@ fn normal(s: &Surface, t: usize) -> DVec3 {
 /// here; normals are computed from the `f64` geometry before rounding, so they stay unit and
 /// outward even for slivers whose rounded vertices would give a poor normal.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If [`Surface::validate`] fails.
-pub fn stl_binary(s: &Surface) -> Vec<u8> {
-    s.expect_valid();
+/// What [`Surface::validate`] finds.
+pub fn stl_binary(s: &Surface) -> Result<Vec<u8>, SurfaceError> {
+    s.validate()?;
     let n = s.mesh.triangles.len();
     let mut out = Vec::with_capacity(84 + 50 * n);
 
@@ -56,7 +56,7 @@ pub fn stl_binary(s: &Surface) -> Vec<u8> {
         }
         out.extend_from_slice(&0u16.to_le_bytes());
     }
-    out
+    Ok(out)
 }
 
 /// ASCII STL with full `f64` precision.
@@ -66,11 +66,11 @@ pub fn stl_binary(s: &Surface) -> Vec<u8> {
 /// block per face tag, tags in ascending id order and triangles in mesh order within a tag:
 /// the multi-solid layout that snappyHexMesh turns into one patch per solid.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If [`Surface::validate`] fails.
-pub fn stl_ascii(s: &Surface, per_face_solids: bool) -> String {
-    s.expect_valid();
+/// What [`Surface::validate`] finds.
+pub fn stl_ascii(s: &Surface, per_face_solids: bool) -> Result<String, SurfaceError> {
+    s.validate()?;
     // About 230 bytes per facet with typical coordinates; a guess only to limit reallocation.
     let mut out = String::with_capacity(64 + 230 * s.mesh.triangles.len());
     if per_face_solids {
@@ -80,7 +80,7 @@ pub fn stl_ascii(s: &Surface, per_face_solids: bool) -> String {
     } else {
         push_solid(&mut out, s, s.name, 0..s.mesh.triangles.len());
     }
-    out
+    Ok(out)
 }
 
 fn push_solid(out: &mut String, s: &Surface, name: &str, tris: impl Iterator<Item = usize>) {

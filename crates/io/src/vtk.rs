@@ -7,7 +7,7 @@
 
 use crate::num::push_int;
 use crate::vtkdata::{data_array, push_row, vtk_file_open, Rows, ROW};
-use crate::Surface;
+use crate::{Surface, SurfaceError};
 
 /// The arrays of one surface, converted once to the types written, so that the ASCII and
 /// binary encodings (and the legacy file) are built from the very same values.
@@ -44,11 +44,11 @@ impl Arrays {
 /// Version 3.0 is chosen over 5.1 because every VTK reader since the format's beginning reads
 /// it, including the small hand-written parsers in many solver pre-processors.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If [`Surface::validate`] fails.
-pub fn vtk_legacy(s: &Surface) -> String {
-    s.expect_valid();
+/// What [`Surface::validate`] finds.
+pub fn vtk_legacy(s: &Surface) -> Result<String, SurfaceError> {
+    s.validate()?;
     let a = Arrays::new(s);
     let n = s.mesh.positions.len();
     let m = s.mesh.triangles.len();
@@ -103,7 +103,7 @@ pub fn vtk_legacy(s: &Surface) -> String {
     push_int(&mut out, n);
     out.push('\n');
     push_legacy_scalars(&mut out, "GlobalNodeID", &a.global_node_id);
-    out
+    Ok(out)
 }
 
 fn push_legacy_scalars(out: &mut String, name: &str, values: &[i32]) {
@@ -126,11 +126,11 @@ fn push_legacy_scalars(out: &mut String, name: &str, values: &[i32]) {
 /// one base64 stream, as VTK's own writer produces it. Binary files are about half the size
 /// and are exact as well; ASCII files can be read and diffed.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If [`Surface::validate`] fails.
-pub fn vtp(s: &Surface, binary: bool) -> String {
-    s.expect_valid();
+/// What [`Surface::validate`] finds.
+pub fn vtp(s: &Surface, binary: bool) -> Result<String, SurfaceError> {
+    s.validate()?;
     let a = Arrays::new(s);
     let n = s.mesh.positions.len();
     let m = s.mesh.triangles.len();
@@ -164,5 +164,5 @@ pub fn vtp(s: &Surface, binary: bool) -> String {
     out.push_str("      </Polys>\n");
 
     out.push_str("    </Piece>\n  </PolyData>\n</VTKFile>\n");
-    out
+    Ok(out)
 }

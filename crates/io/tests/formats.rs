@@ -48,7 +48,7 @@ fn fixtures_are_closed_and_outward() {
 #[test]
 fn stl_binary_has_exact_layout_and_f32_vertices() {
     for (name, m, ids) in cases() {
-        let bytes = stl_binary(&surface(name, &m, &ids));
+        let bytes = stl_binary(&surface(name, &m, &ids)).unwrap();
         assert_eq!(bytes.len(), 84 + 50 * m.triangles.len());
         let stl = read_stl_binary(&bytes);
         assert_eq!(stl.count as usize, m.triangles.len());
@@ -75,7 +75,7 @@ fn stl_binary_has_exact_layout_and_f32_vertices() {
 fn stl_binary_header_cuts_long_names_at_a_character_boundary() {
     let m = tetrahedron();
     let name = "é".repeat(50); // 100 bytes: does not fit in 80 with the prefix
-    let bytes = stl_binary(&surface(&name, &m, &TET_GLOBAL_IDS));
+    let bytes = stl_binary(&surface(&name, &m, &TET_GLOBAL_IDS)).unwrap();
     let header = &bytes[..80];
     let used = header.iter().rposition(|&b| b != 0).map_or(0, |i| i + 1);
     let text = std::str::from_utf8(&header[..used]).expect("header must stay valid UTF-8");
@@ -87,7 +87,7 @@ fn stl_binary_header_cuts_long_names_at_a_character_boundary() {
 #[test]
 fn stl_ascii_single_solid_round_trips_exactly() {
     for (name, m, ids) in cases() {
-        let solids = read_stl_ascii(&stl_ascii(&surface(name, &m, &ids), false));
+        let solids = read_stl_ascii(&stl_ascii(&surface(name, &m, &ids), false).unwrap());
         assert_eq!(solids.len(), 1);
         assert_eq!(solids[0].name, name);
         assert_eq!(solids[0].facets.len(), m.triangles.len());
@@ -104,7 +104,7 @@ fn stl_ascii_single_solid_round_trips_exactly() {
 #[test]
 fn stl_ascii_per_face_solids_are_one_per_tag_in_id_order() {
     for (name, m, ids) in cases() {
-        let solids = read_stl_ascii(&stl_ascii(&surface(name, &m, &ids), true));
+        let solids = read_stl_ascii(&stl_ascii(&surface(name, &m, &ids), true).unwrap());
         let groups = expected_groups(&m);
         assert_eq!(solids.len(), groups.len());
         for (solid, (id, tris)) in solids.iter().zip(&groups) {
@@ -118,7 +118,7 @@ fn stl_ascii_per_face_solids_are_one_per_tag_in_id_order() {
     // The same expectation written out by hand for the cube: ten wall and two inlet facets.
     let m = cube();
     let ids = cube_global_ids();
-    let solids = read_stl_ascii(&stl_ascii(&surface("lumen", &m, &ids), true));
+    let solids = read_stl_ascii(&stl_ascii(&surface("lumen", &m, &ids), true).unwrap());
     let summary: Vec<(&str, usize)> = solids.iter().map(|s| (s.name.as_str(), s.facets.len())).collect();
     assert_eq!(summary, [("lumen_wall", 10), ("lumen_inlet", 2)]);
 }
@@ -126,7 +126,7 @@ fn stl_ascii_per_face_solids_are_one_per_tag_in_id_order() {
 #[test]
 fn obj_reads_back_with_tobj() {
     for (name, m, ids) in cases() {
-        let text = obj(&surface(name, &m, &ids));
+        let text = obj(&surface(name, &m, &ids)).unwrap();
         // One index per corner, and faces kept as written so a non-triangle would show.
         let options = tobj::LoadOptions { triangulate: false, ..tobj::GPU_LOAD_OPTIONS };
         let (models, _materials) =
@@ -165,7 +165,7 @@ fn obj_reads_back_with_tobj() {
 #[test]
 fn obj_is_exact() {
     for (name, m, ids) in cases() {
-        let text = obj(&surface(name, &m, &ids));
+        let text = obj(&surface(name, &m, &ids)).unwrap();
         assert!(text.starts_with("# aneumesh surface"));
         assert!(text.contains("units mm"));
         let o = read_obj(&text);
@@ -185,7 +185,7 @@ fn obj_is_exact() {
 #[test]
 fn vtk_legacy_round_trips_exactly() {
     for (name, m, ids) in cases() {
-        let v = read_vtk_legacy(&vtk_legacy(&surface(name, &m, &ids)));
+        let v = read_vtk_legacy(&vtk_legacy(&surface(name, &m, &ids)).unwrap());
         assert_eq!(v.title, format!("aneumesh {name} surface, units mm"));
         assert_eq!(v.points, flat_points(&m));
         let polys: Vec<Vec<i64>> = m.triangles.iter().map(|t| t.iter().map(|&i| i as i64).collect()).collect();
@@ -250,7 +250,7 @@ fn check_vtp(v: &Vtp, m: &TriMesh, ids: &[u32], format: &str) {
 #[test]
 fn vtp_ascii_round_trips_exactly() {
     for (name, m, ids) in cases() {
-        let text = vtp(&surface(name, &m, &ids), false);
+        let text = vtp(&surface(name, &m, &ids), false).unwrap();
         check_vtp(&read_vtp(&text), &m, &ids, "ascii");
     }
 }
@@ -259,9 +259,9 @@ fn vtp_ascii_round_trips_exactly() {
 fn vtp_binary_decodes_to_the_ascii_arrays() {
     for (name, m, ids) in cases() {
         let s = surface(name, &m, &ids);
-        let binary = read_vtp(&vtp(&s, true));
+        let binary = read_vtp(&vtp(&s, true).unwrap());
         check_vtp(&binary, &m, &ids, "binary");
-        let ascii = read_vtp(&vtp(&s, false));
+        let ascii = read_vtp(&vtp(&s, false).unwrap());
         assert_eq!(binary.arrays.len(), ascii.arrays.len());
         for (b, a) in binary.arrays.iter().zip(&ascii.arrays) {
             assert_eq!((&b.section, &b.name, &b.ty), (&a.section, &a.name, &a.ty));
@@ -277,7 +277,7 @@ fn tiny_coordinates_use_the_exponent_form() {
     let m = cube();
     let ids = cube_global_ids();
     let s = surface("lumen", &m, &ids);
-    for text in [vtk_legacy(&s), vtp(&s, false), obj(&s), stl_ascii(&s, false)] {
+    for text in [vtk_legacy(&s).unwrap(), vtp(&s, false).unwrap(), obj(&s).unwrap(), stl_ascii(&s, false).unwrap()] {
         assert!(text.contains(" 1e-7\n"));
         assert!(!text.contains("0.0000001"));
     }
@@ -289,17 +289,17 @@ fn output_is_deterministic() {
         let copy = m.clone();
         let a = surface(name, &m, &ids);
         let b = surface(name, &copy, &ids);
-        assert_eq!(stl_binary(&a), stl_binary(&b));
+        assert_eq!(stl_binary(&a).unwrap(), stl_binary(&b).unwrap());
         for per_face in [false, true] {
-            assert_eq!(stl_ascii(&a, per_face), stl_ascii(&b, per_face));
+            assert_eq!(stl_ascii(&a, per_face).unwrap(), stl_ascii(&b, per_face).unwrap());
         }
-        assert_eq!(obj(&a), obj(&b));
-        assert_eq!(vtk_legacy(&a), vtk_legacy(&b));
+        assert_eq!(obj(&a).unwrap(), obj(&b).unwrap());
+        assert_eq!(vtk_legacy(&a).unwrap(), vtk_legacy(&b).unwrap());
         for binary in [false, true] {
-            assert_eq!(vtp(&a, binary), vtp(&b, binary));
+            assert_eq!(vtp(&a, binary).unwrap(), vtp(&b, binary).unwrap());
         }
-        assert_eq!(stl_binary(&a), stl_binary(&a));
-        assert_eq!(vtp(&a, true), vtp(&a, true));
+        assert_eq!(stl_binary(&a).unwrap(), stl_binary(&a).unwrap());
+        assert_eq!(vtp(&a, true).unwrap(), vtp(&a, true).unwrap());
     }
 }
 
@@ -325,7 +325,7 @@ f 1 3 2
 g lumen_outlet
 f 3 1 4
 ";
-    assert_eq!(obj(&s), expected_obj);
+    assert_eq!(obj(&s).unwrap(), expected_obj);
 
     let expected_vtk = "\
 # vtk DataFile Version 3.0
@@ -359,5 +359,5 @@ SCALARS GlobalNodeID int 1
 LOOKUP_TABLE default
 7 3 12 5
 ";
-    assert_eq!(vtk_legacy(&s), expected_vtk);
+    assert_eq!(vtk_legacy(&s).unwrap(), expected_vtk);
 }

@@ -1,6 +1,6 @@
 //! `OutputSet`: all files or none, and nothing left behind under a temporary name.
 
-use aneumesh_io::OutputSet;
+use aneumesh_io::{FileNameError, OutputSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -123,15 +123,39 @@ fn commits_from_several_threads_do_not_collide() {
 }
 
 #[test]
-#[should_panic(expected = "was added twice")]
-fn duplicate_names_panic() {
-    set(&[("lumen.stl", b"a"), ("lumen.stl", b"b")]);
+fn duplicate_names_fail_the_commit_and_write_nothing() {
+    let root = scratch("duplicate");
+    let dir = root.join("out");
+    let s = set(&[("lumen.stl", b"a"), ("lumen.stl", b"b"), ("wall.stl", b"c")]);
+    assert_eq!(s.refused(), Some(&FileNameError::Duplicate { name: "lumen.stl".into() }));
+    // The first file keeps its bytes; later good files are still staged.
+    assert_eq!(s.get("lumen.stl"), Some(&b"a"[..]));
+    assert_eq!(s.file_names(), ["lumen.stl", "wall.stl"]);
+    let e = s.commit(&dir).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+    assert!(e.to_string().contains("was added twice"), "{e}");
+    let inner = e.get_ref().and_then(|i| i.downcast_ref::<FileNameError>());
+    assert_eq!(inner, Some(&FileNameError::Duplicate { name: "lumen.stl".into() }));
+    assert!(!dir.exists(), "a refused set must not even create the directory");
+    fs::remove_dir_all(&root).unwrap();
 }
 
 #[test]
-fn names_with_directories_panic() {
-    for bad in ["", ".", "..", "sub/lumen.stl", "..\\lumen.stl", "/abs.stl"] {
-        let r = std::panic::catch_unwind(|| OutputSet::new().add(bad, vec![]));
-        assert!(r.is_err(), "{bad:?} must be rejected");
+fn names_with_directories_are_refused() {
+    for bad in ["", ".", "..", "sub/lumen.stl", "..\\lumen.stl", "/abs.stl", "nul\0.stl"] {
+        let mut s = OutputSet::new();
+        assert_eq!(s.try_add(bad, vec![]), Err(FileNameError::NotPlain { name: bad.into() }), "{bad:?}");
+        s.add(bad, vec![]);
+        assert!(s.file_names().is_empty());
+        let e = s.refused().unwrap().to_string();
+        assert!(e.contains("not a plain file name"), "{e}");
+        let dir = scratch("not_plain").join("out");
+        assert_eq!(s.commit(&dir).unwrap_err().kind(), std::io::ErrorKind::InvalidInput);
+        assert!(!dir.exists());
     }
+    let mut s = OutputSet::new();
+    assert_eq!(s.try_add("lumen.stl", vec![]), Ok(()));
+    assert_eq!(s.try_add("lumen.stl", vec![]), Err(FileNameError::Duplicate { name: "lumen.stl".into() }));
+    // try_add keeps nothing for commit.
+    assert!(s.refused().is_none());
 }

@@ -8,7 +8,7 @@ mod fixtures;
 
 use aneumesh_core::{CellKind, DVec3, FaceKind, VolumeMesh};
 use aneumesh_io::default_face_name;
-use aneumesh_io::volume::{
+use aneumesh_io::volume::{VolumeError, 
     default_region_name, face_owners, face_vtp, face_vtps, inp, msh22, msh41, validate, vtk_volume, vtu, Names,
 };
 use common::{base64_decode, read_vtp, Values};
@@ -428,7 +428,7 @@ fn check_msh41(m: &VolumeMesh, f: &Msh41) {
 #[test]
 fn msh41_ascii_reads_back() {
     for (name, m) in fixtures() {
-        let bytes = msh41(&m, &NAMES, false);
+        let bytes = msh41(&m, &NAMES, false).unwrap();
         let f = read_msh41_ascii(&bytes);
         check_msh41(&m, &f);
         // Counts per element type, spelled out once for the tet fixture.
@@ -452,8 +452,8 @@ fn msh41_ascii_reads_back() {
 #[test]
 fn msh41_binary_decodes_to_the_ascii_content() {
     for (name, m) in fixtures() {
-        let ascii = read_msh41_ascii(&msh41(&m, &NAMES, false));
-        let binary = read_msh41_binary(&msh41(&m, &NAMES, true));
+        let ascii = read_msh41_ascii(&msh41(&m, &NAMES, false).unwrap());
+        let binary = read_msh41_binary(&msh41(&m, &NAMES, true).unwrap());
         assert_eq!(binary, ascii, "{name}");
     }
 }
@@ -461,7 +461,7 @@ fn msh41_binary_decodes_to_the_ascii_content() {
 #[test]
 fn msh41_classifies_each_node_in_its_lowest_region() {
     let m = cube_tets();
-    let f = read_msh41_ascii(&msh41(&m, &NAMES, false));
+    let f = read_msh41_ascii(&msh41(&m, &NAMES, false).unwrap());
     let cells = global_cells(&m);
     for (dim, tag, _, tags, _) in &f.node_blocks {
         assert_eq!(*dim, 3, "every node of this mesh is used by a cell");
@@ -576,9 +576,9 @@ fn check_msh22(m: &VolumeMesh, f: &Msh22) {
 #[test]
 fn msh22_ascii_and_binary_read_back() {
     for (name, m) in fixtures() {
-        let ascii = read_msh22_ascii(&msh22(&m, &NAMES, false));
+        let ascii = read_msh22_ascii(&msh22(&m, &NAMES, false).unwrap());
         check_msh22(&m, &ascii);
-        let binary = read_msh22_binary(&msh22(&m, &NAMES, true));
+        let binary = read_msh22_binary(&msh22(&m, &NAMES, true).unwrap());
         assert_eq!(binary, ascii, "{name}");
     }
 }
@@ -765,8 +765,8 @@ fn check_vtu(m: &VolumeMesh, v: &Vtu) {
 #[test]
 fn vtu_ascii_and_binary_read_back() {
     for (name, m) in fixtures() {
-        let ascii = read_vtu(&vtu(&m, false));
-        let binary = read_vtu(&vtu(&m, true));
+        let ascii = read_vtu(&vtu(&m, false).unwrap());
+        let binary = read_vtu(&vtu(&m, true).unwrap());
         check_vtu(&m, &ascii);
         check_vtu(&m, &binary);
         for (k, a) in &ascii.arrays {
@@ -784,12 +784,12 @@ fn face_vtps_point_to_the_owner_cell() {
     for (name, m) in fixtures() {
         let cells = global_cells(&m);
         let faces = global_faces(&m);
-        let all = face_vtps(&m, false);
+        let all = face_vtps(&m, false).unwrap();
         assert_eq!(all.iter().map(|f| f.0).collect::<Vec<_>>(), m.face_ids());
         for (id, text) in all {
-            assert_eq!(text, face_vtp(&m, id, false));
+            assert_eq!(text, face_vtp(&m, id, false).unwrap());
             let ascii = read_vtp(&text);
-            let binary = read_vtp(&face_vtp(&m, id, true));
+            let binary = read_vtp(&face_vtp(&m, id, true).unwrap());
             for (a, b) in ascii.arrays.iter().zip(&binary.arrays) {
                 assert_eq!((&a.name, &a.values), (&b.name, &b.values));
             }
@@ -836,7 +836,7 @@ fn face_vtps_point_to_the_owner_cell() {
 #[test]
 fn face_vtp_of_an_absent_id_is_empty_but_valid() {
     let m = cube_tets();
-    let v = read_vtp(&face_vtp(&m, 99, false));
+    let v = read_vtp(&face_vtp(&m, 99, false).unwrap());
     assert_eq!(v.piece_attrs["NumberOfPoints"], "0");
     assert_eq!(v.piece_attrs["NumberOfPolys"], "0");
 }
@@ -965,7 +965,7 @@ fn abaqus_type(kind: CellKind) -> &'static str {
 #[test]
 fn inp_reads_back_with_correct_surfaces() {
     for (name, m) in fixtures() {
-        let f = read_inp(&inp(&m, &NAMES));
+        let f = read_inp(&inp(&m, &NAMES).unwrap());
         assert_eq!(f.heading.len(), 1);
         assert!(f.heading[0].contains("mm"));
         assert_eq!(f.nodes.len(), m.nodes.len());
@@ -1036,20 +1036,48 @@ fn inp_reads_back_with_correct_surfaces() {
 }
 
 #[test]
-#[should_panic(expected = "is not a face of any cell")]
-fn inp_refuses_a_face_that_is_not_on_the_mesh() {
+fn writers_refuse_a_face_that_is_not_on_the_mesh() {
     let mut m = cube_tets();
     // Corners 0, 3 and 5 of the box: no tet has all three.
     m.faces[0].conn[..3].copy_from_slice(&[0, 3, 5]);
-    let _ = inp(&m, &NAMES);
+    for e in [inp(&m, &NAMES).err(), face_vtp(&m, 1, false).err(), face_vtps(&m, true).err()] {
+        let e = e.expect("refused");
+        assert!(matches!(e, VolumeError::FaceNotOnCell { .. }));
+        assert!(e.to_string().contains("is not a face of any cell"), "{e}");
+    }
 }
 
 #[test]
-#[should_panic(expected = "names must be 1 to 80")]
 fn msh_refuses_names_readers_would_split() {
     let spaced: &dyn Fn(u32) -> String = &|id| format!("face {id}");
     let names = Names { region: &default_region_name, face: spaced };
-    let _ = msh41(&cube_tets(), &names, false);
+    for e in [msh41(&cube_tets(), &names, false).err(), msh22(&cube_tets(), &names, true).err(), inp(&cube_tets(), &names).err()] {
+        assert!(e.expect("refused").to_string().contains("names must be 1 to 80"));
+    }
+}
+
+#[test]
+fn every_volume_writer_refuses_a_broken_mesh() {
+    let mut m = cube_tets();
+    m.cells[0].conn.pop();
+    let structural = |e: Option<VolumeError>| assert!(matches!(e, Some(VolumeError::CellConnLength { .. })), "{e:?}");
+    for binary in [false, true] {
+        structural(msh41(&m, &NAMES, binary).err());
+        structural(msh22(&m, &NAMES, binary).err());
+        structural(vtu(&m, binary).err());
+        structural(vtk_volume(&m, binary).err());
+        structural(face_vtp(&m, 1, binary).err());
+        structural(face_vtps(&m, binary).err());
+    }
+    structural(inp(&m, &NAMES).err());
+    let mut m = cube_tets();
+    m.nodes[0].x = f64::NAN;
+    assert_eq!(vtu(&m, false).err(), Some(VolumeError::NonFinite { node: 0 }));
+    m.cells.clear();
+    assert_eq!(msh41(&m, &NAMES, false).err(), Some(VolumeError::NonFinite { node: 0 }));
+    let mut m = cube_tets();
+    m.cells.clear();
+    assert_eq!(msh22(&m, &NAMES, false).err(), Some(VolumeError::NoCells));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1165,10 +1193,10 @@ fn read_vtk_grid(bytes: &[u8]) -> LegacyGrid {
 #[test]
 fn legacy_vtk_ascii_and_binary_read_back() {
     for (name, m) in fixtures() {
-        let ascii = read_vtk_grid(&vtk_volume(&m, false));
+        let ascii = read_vtk_grid(&vtk_volume(&m, false).unwrap());
         let g = &ascii;
         check_cells(&m, &g.points, &g.cells, &g.types, &g.region, &g.gid, &g.nid);
-        let binary = read_vtk_grid(&vtk_volume(&m, true));
+        let binary = read_vtk_grid(&vtk_volume(&m, true).unwrap());
         assert_eq!(binary, ascii, "{name}");
     }
 }
@@ -1182,16 +1210,16 @@ fn every_writer_is_deterministic() {
     // Each fixture built twice (separate allocations, same content) gives the same bytes.
     for ((_, m), (_, m2)) in fixtures().into_iter().zip(fixtures()) {
         for binary in [false, true] {
-            assert_eq!(msh41(&m, &NAMES, binary), msh41(&m2, &NAMES, binary));
-            assert_eq!(msh22(&m, &NAMES, binary), msh22(&m2, &NAMES, binary));
-            assert_eq!(vtu(&m, binary), vtu(&m2, binary));
-            assert_eq!(vtk_volume(&m, binary), vtk_volume(&m2, binary));
-            assert_eq!(face_vtps(&m, binary), face_vtps(&m2, binary));
+            assert_eq!(msh41(&m, &NAMES, binary).unwrap(), msh41(&m2, &NAMES, binary).unwrap());
+            assert_eq!(msh22(&m, &NAMES, binary).unwrap(), msh22(&m2, &NAMES, binary).unwrap());
+            assert_eq!(vtu(&m, binary).unwrap(), vtu(&m2, binary).unwrap());
+            assert_eq!(vtk_volume(&m, binary).unwrap(), vtk_volume(&m2, binary).unwrap());
+            assert_eq!(face_vtps(&m, binary).unwrap(), face_vtps(&m2, binary).unwrap());
         }
-        assert_eq!(inp(&m, &NAMES), inp(&m2, &NAMES));
+        assert_eq!(inp(&m, &NAMES).unwrap(), inp(&m2, &NAMES).unwrap());
     }
     // A pinned ASCII MSH 4.1 header: a format change must be deliberate.
-    let text = String::from_utf8(msh41(&cube_tets(), &NAMES, false)).unwrap();
+    let text = String::from_utf8(msh41(&cube_tets(), &NAMES, false).unwrap()).unwrap();
     assert!(text.starts_with("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n5\n2 1 \"lumen_wall\"\n"));
     assert!(text.contains("$Entities\n0 0 3 2\n"));
 }

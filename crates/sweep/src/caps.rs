@@ -47,7 +47,86 @@ fn radial(center: DVec2, pts: &[DVec2]) -> impl Fn(f64) -> f64 + '_ {
     }
 }
 
-pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
+/// The most interior points one cap may get (see [`CapError::TooLarge`]).
+pub const MAX_CAP_POINTS: usize = 100_000_000;
+
+/// Why a cap cannot be triangulated.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CapError {
+    /// The outer ring has fewer than three points.
+    ///
+    /// How to fix: a ring needs at least three points.
+    TooFewPoints { points: usize },
+    /// A ring's points and vertex ids, or the inner ring and the outer, differ in count.
+    ///
+    /// How to fix: give one vertex id per point, and both rings the same rays.
+    CountMismatch { what: &'static str, expected: usize, got: usize },
+    /// A point (of the rings, or the centre) is NaN, infinite or outside the coordinate range
+    /// of the triangulation (magnitudes up to about 3e60).
+    BadPoint { point: DVec2 },
+    /// Every outer point is at the centre, so no edge length follows from the ring.
+    ZeroSize,
+    /// The cap would get more than `MAX_CAP_POINTS` interior points (rings spaced like the
+    /// boundary's edges across a gap many edges wide).
+    ///
+    /// How to fix: fewer segments around, or a narrower gap.
+    TooLarge { points: f64 },
+    /// The new points' ids, counted from `first_new_id`, would not fit in `u32`.
+    IdOverflow { first_new_id: u32, points: usize },
+}
+
+impl std::fmt::Display for CapError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CapError::TooFewPoints { points } => write!(f, "the ring has {points} points; a cap needs at least 3"),
+            CapError::CountMismatch { what, expected, got } => {
+                write!(f, "{what}: {got} where the outer ring's {expected} points need {expected}")
+            }
+            CapError::BadPoint { point } => write!(
+                f,
+                "point ({}, {}) is not finite or outside the range the triangulation can represent",
+                point.x, point.y
+            ),
+            CapError::ZeroSize => write!(f, "every point of the outer ring lies at the centre"),
+            CapError::TooLarge { points } => write!(
+                f,
+                "the cap would need about {points:.3e} interior points, more than the limit of {MAX_CAP_POINTS}; use fewer segments"
+            ),
+            CapError::IdOverflow { first_new_id, points } => {
+                write!(f, "{points} new points numbered from {first_new_id} do not fit in 32-bit vertex ids")
+            }
+        }
+    }
+}
+
+impl std::error::Error for CapError {}
+
+/// Checks what `triangulate_cap` relies on: ring lengths and finite points.
+fn check_cap(cap: &CapInput) -> Result<(), CapError> {
+    let n = cap.outer.0.len();
+    if n < 3 {
+        return Err(CapError::TooFewPoints { points: n });
+    }
+    let count = |what, got: usize| if got == n { Ok(()) } else { Err(CapError::CountMismatch { what, expected: n, got }) };
+    count("outer ring vertex ids", cap.outer.1.len())?;
+    if let Some((pts, ids)) = cap.inner {
+        count("inner ring points", pts.len())?;
+        count("inner ring vertex ids", ids.len())?;
+    }
+    let inner = cap.inner.map_or(&[][..], |(p, _)| p);
+    if let Some(&point) = std::iter::once(&cap.center).chain(cap.outer.0).chain(inner).find(|p| !p.is_finite()) {
+        return Err(CapError::BadPoint { point });
+    }
+    if cap.outer.0.iter().all(|p| *p == cap.center) {
+        return Err(CapError::ZeroSize);
+    }
+    Ok(())
+}
+
+/// Triangulates a disk or annulus cap (see the module docs). The interior points are counted
+/// before they are made, and a cap of more than `MAX_CAP_POINTS` is refused.
+pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> Result<CapOutput, CapError> {
+    check_cap(cap)?;
     let n = cap.outer.0.len();
     let r_out = radial(cap.center, cap.outer.0);
     let zero = |_: f64| 0.0;
@@ -63,9 +142,12 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
     // Interior rings that fit in the gap at angle a.
     let fit = |a: f64| ((((r_out(a) - r_in(a)) / ring_step).round() as isize) - 1).max(0) as usize;
     let rings = (0..n).map(|j| fit(angle(j))).max().unwrap_or(0);
-    let mut new_points = Vec::new();
-    for i in 1..=rings {
-        // The ring's mean radius sets its point count, so points stay about an edge apart.
+    // At least three points a ring: refuse before counting them one ring at a time.
+    if rings as f64 * 3.0 > MAX_CAP_POINTS as f64 {
+        return Err(CapError::TooLarge { points: rings as f64 * 3.0 });
+    }
+    // The ring's mean radius sets its point count, so points stay about an edge apart.
+    let count_of = |i: usize| {
         let rho = (0..n)
             .map(|j| {
                 let a = angle(j);
@@ -73,7 +155,21 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
             })
             .sum::<f64>()
             / n as f64;
-        let count = ((TAU * rho / edge).round() as usize).max(3);
+        ((TAU * rho / edge).round()).max(3.0)
+    };
+    let counts: Vec<f64> = (1..=rings).map(count_of).collect();
+    let total: f64 = counts.iter().sum();
+    if !(total <= MAX_CAP_POINTS as f64) {
+        return Err(CapError::TooLarge { points: total });
+    }
+    // The centre of a disk is one more point.
+    let points = total as usize + usize::from(cap.inner.is_none());
+    if first_new_id as usize + points > u32::MAX as usize {
+        return Err(CapError::IdOverflow { first_new_id, points });
+    }
+    let mut new_points = Vec::with_capacity(points);
+    for (i, &count) in (1..=rings).zip(&counts) {
+        let count = count as usize;
         let offset = if i % 2 == 1 { std::f64::consts::PI / count as f64 } else { 0.0 };
         for k in 0..count {
             let a = offset + TAU * k as f64 / count as f64;
@@ -92,18 +188,23 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
     let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> = ConstrainedDelaunayTriangulation::new();
     // Handle index (spade numbers vertices in insertion order) -> pool id.
     let mut ids: Vec<u32> = Vec::new();
-    let add_ring = |cdt: &mut Cdt, ids: &mut Vec<u32>, pts: &[DVec2], vids: &[u32]| {
-        let hs: Vec<FixedVertexHandle> = pts.iter().zip(vids).map(|(p, &id)| insert(cdt, ids, *p, id)).collect();
+    let add_ring = |cdt: &mut Cdt, ids: &mut Vec<u32>, pts: &[DVec2], vids: &[u32]| -> Result<(), CapError> {
+        let hs: Vec<FixedVertexHandle> = pts
+            .iter()
+            .zip(vids)
+            .map(|(p, &id)| insert(cdt, ids, *p, id).ok_or(CapError::BadPoint { point: *p }))
+            .collect::<Result<_, _>>()?;
         for k in 0..hs.len() {
             cdt.add_constraint(hs[k], hs[(k + 1) % hs.len()]);
         }
+        Ok(())
     };
-    add_ring(&mut cdt, &mut ids, cap.outer.0, cap.outer.1);
+    add_ring(&mut cdt, &mut ids, cap.outer.0, cap.outer.1)?;
     if let Some((pts, vids)) = cap.inner {
-        add_ring(&mut cdt, &mut ids, pts, vids);
+        add_ring(&mut cdt, &mut ids, pts, vids)?;
     }
     for (k, p) in new_points.iter().enumerate() {
-        insert(&mut cdt, &mut ids, *p, first_new_id + k as u32);
+        insert(&mut cdt, &mut ids, *p, first_new_id + k as u32).ok_or(CapError::BadPoint { point: *p })?;
     }
 
     // The cap is what lies left of the outer ring and right of the inner one, both running
@@ -116,7 +217,7 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> CapOutput {
         left.extend(ring(inner).into_iter().map(|(u, v)| (v, u)));
     }
     let triangles = faces_left_of(&cdt, &ids, &left);
-    CapOutput { new_points, triangles }
+    Ok(CapOutput { new_points, triangles })
 }
 
 /// A planar region bounded by polygon loops (a cap left by booleans, say), in its plane's
@@ -150,7 +251,10 @@ const REFINE_POINT_FACTOR: usize = 1;
 /// Triangulates a planar region with spade's constrained Delaunay triangulation, keeping every
 /// boundary vertex and edge (constraint edges, never split) and adding interior points so the
 /// triangles are close to equilateral. Returns `None` when the boundary cannot be kept as
-/// given (its edges cross in the plane, or a constraint passes through another vertex).
+/// given (its edges cross in the plane, or a constraint passes through another vertex), and
+/// for input it cannot use: ids not one per point, an edge naming a point that does not
+/// exist, a spacing that is not a positive length, points that are not finite, or a lattice of
+/// more than `MAX_CAP_POINTS` points (a spacing far below the region's size).
 ///
 /// The steps:
 /// 1. The boundary alone. Which faces are inside is decided by topology (`faces_left_of`).
@@ -171,10 +275,23 @@ pub fn triangulate_region(region: &RegionInput, first_new_id: u32) -> Option<Cap
     if !(h.is_finite() && h > 0.0) || region.points.iter().any(|p| !p.is_finite()) {
         return None;
     }
+    let n = region.points.len();
+    if region.ids.len() != n || region.edges.iter().flatten().any(|&i| i >= n) {
+        return None;
+    }
+    if n > 0 {
+        // The lattice of step 2 (and the edge buckets, one per spacing square) is counted
+        // before it is made; the refinement adds at most as many points as there are then.
+        let (lo, hi) = bounding_box(region.points);
+        let lattice = ((hi.x - lo.x) / h + 1.0) * ((hi.y - lo.y) / (0.866 * h) + 2.0);
+        if !(lattice <= MAX_CAP_POINTS as f64) || first_new_id as f64 + 2.0 * (lattice + n as f64) > u32::MAX as f64 {
+            return None;
+        }
+    }
     let mut cdt = Cdt::new();
     let mut ids: Vec<u32> = Vec::new();
     let handles: Vec<FixedVertexHandle> =
-        region.points.iter().zip(region.ids).map(|(p, &id)| insert(&mut cdt, &mut ids, *p, id)).collect();
+        region.points.iter().zip(region.ids).map(|(p, &id)| insert(&mut cdt, &mut ids, *p, id)).collect::<Option<_>>()?;
     if cdt.num_vertices() != region.points.len() {
         // Two boundary points coincide in the plane.
         return None;
@@ -210,17 +327,15 @@ pub fn triangulate_region(region: &RegionInput, first_new_id: u32) -> Option<Cap
         if near {
             return false;
         }
-        insert(cdt, ids, p, first_new_id + new_points.len() as u32);
+        if insert(cdt, ids, p, first_new_id + new_points.len() as u32).is_none() {
+            return false;
+        }
         new_points.push(p);
         true
     };
 
     // Step 2: the lattice, rows sqrt(3)/2 spacings apart, every other row shifted by half.
-    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-    for p in region.points {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
+    let (lo, hi) = bounding_box(region.points);
     let near_boundary = EdgeGrid::new(region, h);
     let row = h * 0.866_025_403_784_438_6;
     let rows = ((hi.y - lo.y) / row).floor() as usize;
@@ -327,11 +442,7 @@ struct EdgeGrid {
 
 impl EdgeGrid {
     fn new(region: &RegionInput, cell: f64) -> EdgeGrid {
-        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-        for p in region.points {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
-        }
+        let (lo, hi) = bounding_box(region.points);
         let size = (((hi.x - lo.x) / cell) as usize + 1, ((hi.y - lo.y) / cell) as usize + 1);
         let mut grid = EdgeGrid { origin: lo, cell, size, buckets: vec![Vec::new(); size.0 * size.1] };
         for (e, &[a, b]) in region.edges.iter().enumerate() {
@@ -366,6 +477,16 @@ impl EdgeGrid {
             })
         })
     }
+}
+
+/// The smallest and largest coordinates (infinite, the wrong way round, for no points).
+fn bounding_box(points: &[DVec2]) -> (DVec2, DVec2) {
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for p in points {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    (lo, hi)
 }
 
 fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
@@ -429,14 +550,19 @@ fn faces_left_of(cdt: &Cdt, ids: &[u32], left: &HashSet<(u32, u32)>) -> Vec<[u32
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 
-fn insert(cdt: &mut Cdt, ids: &mut Vec<u32>, p: DVec2, id: u32) -> FixedVertexHandle {
-    let h = cdt.insert(Point2::new(p.x, p.y)).expect("cap points are finite");
+/// Inserts `p` under pool id `id`; `None` when spade cannot represent it (NaN, infinite, or
+/// beyond its coordinate range). A coordinate so small that spade would refuse it (below about
+/// 1.8e-43 in magnitude, but not zero) is inserted as zero, which it is at any scale a cap is
+/// drawn at; the returned points keep their exact coordinates.
+fn insert(cdt: &mut Cdt, ids: &mut Vec<u32>, p: DVec2, id: u32) -> Option<FixedVertexHandle> {
+    let snap = |v: f64| if v != 0.0 && v.abs() < spade::MIN_ALLOWED_VALUE { 0.0 } else { v };
+    let h = cdt.insert(Point2::new(snap(p.x), snap(p.y))).ok()?;
     let idx = h.index();
     if idx >= ids.len() {
         ids.resize(idx + 1, u32::MAX);
     }
     ids[idx] = id;
-    h
+    Some(h)
 }
 
 #[cfg(test)]
@@ -467,7 +593,7 @@ mod tests {
         let n = 64;
         let (pts, ids) = ring(n, 5.0, 0);
         let cap = CapInput { center: DVec2::new(1.0, -2.0), outer: (&pts, &ids), inner: None };
-        let out = triangulate_cap(&cap, n as u32);
+        let out = triangulate_cap(&cap, n as u32).unwrap();
         let all: Vec<DVec2> = pts.iter().chain(&out.new_points).copied().collect();
         let pos = |i: u32| all[i as usize];
         let polygon_area = 0.5 * n as f64 * 25.0 * (2.0 * std::f64::consts::PI / n as f64).sin();
@@ -497,7 +623,7 @@ mod tests {
         let (op, oi) = ring(n, 6.0, 0);
         let (ip, ii) = ring(n, 4.0, n as u32);
         let cap = CapInput { center: DVec2::new(1.0, -2.0), outer: (&op, &oi), inner: Some((&ip, &ii)) };
-        let out = triangulate_cap(&cap, 2 * n as u32);
+        let out = triangulate_cap(&cap, 2 * n as u32).unwrap();
         let all: Vec<DVec2> = op.iter().chain(&ip).chain(&out.new_points).copied().collect();
         let pos = |i: u32| all[i as usize];
         let s = (2.0 * std::f64::consts::PI / n as f64).sin();
@@ -598,5 +724,44 @@ mod tests {
         let edges = [[0, 1], [1, 2], [2, 3], [3, 0]];
         let region = RegionInput { points: &points, ids: &ids, edges: &edges, spacing: 0.3 };
         assert!(triangulate_region(&region, 4).is_none());
+    }
+
+    #[test]
+    fn bad_caps_and_regions_are_refused_not_panicked_on() {
+        let (pts, ids) = ring(16, 5.0, 0);
+        fn disk<'a>(outer: (&'a [DVec2], &'a [u32])) -> CapInput<'a> {
+            CapInput { center: DVec2::new(1.0, -2.0), outer, inner: None }
+        }
+        assert_eq!(triangulate_cap(&disk((&[], &[])), 0).err(), Some(CapError::TooFewPoints { points: 0 }));
+        assert!(matches!(triangulate_cap(&disk((&pts, &ids[..3])), 0), Err(CapError::CountMismatch { .. })));
+        let mut nan = pts.clone();
+        nan[3].x = f64::NAN;
+        assert!(matches!(triangulate_cap(&disk((&nan, &ids)), 0), Err(CapError::BadPoint { .. })));
+        let mut huge = pts.clone();
+        huge[2] = DVec2::new(1e70, 0.0);
+        assert!(matches!(triangulate_cap(&disk((&huge, &ids)), 0), Err(CapError::BadPoint { .. })));
+        let centre = vec![DVec2::new(1.0, -2.0); 16];
+        assert_eq!(triangulate_cap(&disk((&centre, &ids)), 0).err(), Some(CapError::ZeroSize));
+        let (ip, ii) = ring(8, 4.0, 16);
+        let annulus = CapInput { center: DVec2::new(1.0, -2.0), outer: (&pts, &ids), inner: Some((&ip, &ii)) };
+        assert!(matches!(triangulate_cap(&annulus, 24), Err(CapError::CountMismatch { what: "inner ring points", .. })));
+        assert!(matches!(triangulate_cap(&disk((&pts, &ids)), u32::MAX - 3), Err(CapError::IdOverflow { .. })));
+        // A tiny but non-zero centre offset is below what spade represents; it is inserted as 0.
+        let tiny = CapInput { center: DVec2::new(1e-50, 0.0), ..disk((&pts, &ids)) };
+        let (tp, _) = ring(16, 5.0, 0);
+        let moved: Vec<DVec2> = tp.iter().map(|p| *p - DVec2::new(1.0, -2.0)).collect();
+        assert!(triangulate_cap(&CapInput { outer: (&moved, &ids), ..tiny }, 16).is_ok());
+
+        let edges: Vec<[usize; 2]> = (0..16).map(|k| [k, (k + 1) % 16]).collect();
+        let region = |ids: &'static [u32], edges: &[[usize; 2]], spacing: f64| {
+            triangulate_region(&RegionInput { points: &pts, ids, edges, spacing }, 16).is_some()
+        };
+        let ids16: &'static [u32] = &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+        assert!(region(ids16, &edges, 1.0));
+        assert!(!region(&ids16[..4], &edges, 1.0));
+        assert!(!region(ids16, &[[0, 16]], 1.0));
+        assert!(!region(ids16, &edges, 0.0));
+        // A lattice of about 1e20 points is refused before it is laid.
+        assert!(!region(ids16, &edges, 1e-9));
     }
 }

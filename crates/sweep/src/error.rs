@@ -4,6 +4,7 @@
 //! Every geometry failure has its own variant, so a caller can react to one (retry finer, say)
 //! without parsing the message; the message itself names the place and says how to fix it.
 
+use crate::caps::CapError;
 use crate::interp::{Interp, InterpError};
 use aneumesh_core::Region;
 use centerline::CenterlineError;
@@ -57,6 +58,12 @@ pub enum SweepError {
     ///
     /// How to fix: use sections perpendicular to the centerline (`--normal tangent`).
     NotRising { s: f64, tangent_z: f64 },
+    /// An end cap could not be triangulated (the outlet's when `outlet`, else the inlet's);
+    /// the cause says why.
+    ///
+    /// How to fix: follows from absurd sizes (coordinates beyond about 1e60 mm, or a cap of more
+    /// than `caps::MAX_CAP_POINTS` points); fewer segments or sizes in millimetres avoid it.
+    Cap { region: Region, outlet: bool, source: CapError },
     /// The descriptor solve found no sac length whose measured L_AAA matches the request.
     ///
     /// How to fix: a finer edge length.
@@ -118,6 +125,12 @@ impl fmt::Display for SweepError {
                 f,
                 "horizontal sections (--normal z) need a centerline that rises in z, but at arc length {s:.3} mm its tangent has z component {tangent_z:.3}; use --normal tangent"
             ),
+            SweepError::Cap { region, outlet, source } => write!(
+                f,
+                "the {} cap of region {} cannot be triangulated: {source}",
+                if *outlet { "outlet" } else { "inlet" },
+                region.name()
+            ),
             SweepError::LaaaNotMatched { requested, measured } => write!(
                 f,
                 "could not match l_aaa = {requested} mm: the closest measured L_AAA is {measured} mm at this resolution; a finer edge length helps"
@@ -135,6 +148,7 @@ impl std::error::Error for SweepError {
         match self {
             SweepError::Interpolation(e) => Some(e),
             SweepError::Frames(e) | SweepError::ExtendedCenterline(e) | SweepError::SectionFrames(e) => Some(e),
+            SweepError::Cap { source, .. } => Some(source),
             _ => None,
         }
     }

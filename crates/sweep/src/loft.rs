@@ -24,6 +24,9 @@ use crate::section::Station;
 use centerline::{Centerline, Frame, FrameMode};
 use glam::{DVec2, DVec3};
 
+/// The most centerline points one flow extension may add (`Loft::extend`).
+pub const MAX_EXTENSION_POINTS: usize = 100_000;
+
 #[derive(Clone, Debug)]
 pub struct Loft {
     pub centerline: Centerline,
@@ -137,6 +140,21 @@ impl Loft {
         let (t0, t1) = (cl.tangent(0.0), cl.tangent(l));
         // Extension points about one vessel step apart, so the spline stays straight there.
         let step = l / (knots.len().max(2) - 1) as f64;
+        // Counted in f64 first: an absurd length would otherwise ask for more points than fit.
+        for (field, v, e) in [("extend_inlet", inlet, e_in), ("extend_outlet", outlet, e_out)] {
+            let points = (e / step).ceil();
+            if !(points <= MAX_EXTENSION_POINTS as f64) {
+                return Err(SweepError::input(
+                    field,
+                    crate::model::short(v),
+                    format!(
+                        "an extension of {} mm needs {} centerline points at the vessel's point spacing ({step} mm), more than the limit of {MAX_EXTENSION_POINTS}; give a shorter extension",
+                        crate::model::count(e),
+                        crate::model::count(points)
+                    ),
+                ));
+            }
+        }
         let m_in = if e_in > 0.0 { (e_in / step).ceil().max(2.0) as usize } else { 0 };
         let m_out = if e_out > 0.0 { (e_out / step).ceil().max(2.0) as usize } else { 0 };
         let mut all = Vec::new();
@@ -203,8 +221,10 @@ impl Loft {
         self.radii(s)[b]
     }
 
-    /// The loft's interpolants on the angles 2 pi j / n (one angle when round).
+    /// The loft's interpolants on the angles 2 pi j / n (one angle when round; `n` = 0 is taken
+    /// as 1).
     pub fn table(&self, n: usize) -> AngleTable {
+        let n = n.max(1);
         if self.round {
             return AngleTable { n, entries: vec![(self.outer.clone(), self.thickness.clone())] };
         }
@@ -306,6 +326,11 @@ const CHECK_ANGLES: usize = 1440;
 /// Every boundary of a station must have a positive radius and enclose the one inside it, at
 /// every angle (checked on `CHECK_ANGLES` rays and, for contours, at their points).
 fn check_nesting(st: &Station) -> Result<(), SweepError> {
+    for (b, shape) in st.boundaries.iter().enumerate() {
+        if let Some(why) = shape.defect() {
+            return Err(SweepError::input(format!("{}.radii[{b}]", st.name), "", why));
+        }
+    }
     let mut angles: Vec<f64> =
         (0..CHECK_ANGLES).map(|j| std::f64::consts::TAU * j as f64 / CHECK_ANGLES as f64).collect();
     if st.boundaries.iter().all(|b| b.is_circle()) {
@@ -366,11 +391,13 @@ impl AngleTable {
         self.entries.len() == 1
     }
 
-    /// Radii of all boundaries at s on every `step`-th angle, into `out` at
+    /// Radii of all boundaries at s on every `step`-th angle (`step` = 0 is taken as 1), into
+    /// `out` at
     /// `(j / step) * nb + b`. The knot interval is found once for all angles (every entry has
     /// the stations' knots), which is what makes a non-circular loft cost about what a round
     /// one does per vertex.
     pub fn ring(&self, s: f64, step: usize, out: &mut Vec<f64>) {
+        let step = step.max(1);
         let nb = self.entries[0].1.len() + 1;
         let count = self.n.div_ceil(step);
         out.clear();
@@ -386,8 +413,10 @@ impl AngleTable {
         }
     }
 
-    /// Radius of the outermost boundary at s on every `step`-th angle (the fold check's).
+    /// Radius of the outermost boundary at s on every `step`-th angle (the fold check's; `step`
+    /// = 0 is taken as 1).
     pub fn outer_ring(&self, s: f64, step: usize, out: &mut Vec<f64>) {
+        let step = step.max(1);
         let count = self.n.div_ceil(step);
         out.clear();
         let i = self.entries[0].0.locate(s);

@@ -60,13 +60,24 @@ impl Default for Resolution {
     }
 }
 
+/// The most segments around a grid may have (given or computed).
+pub const MAX_SEGMENTS: usize = 100_000;
+
+/// The most vertices a model may have: the grid's (rings times segments times boundaries) plus
+/// an estimate of its caps' interior points. Vertex ids are `u32`, and a model this size is
+/// already about 10 GB in memory with its triangles; `build_model` estimates the size from the
+/// resolution before it allocates anything and refuses a larger one, naming the field that
+/// asks for it.
+pub const MAX_VERTICES: usize = 100_000_000;
+
 impl Resolution {
+    /// Checks every field on its own: positive lengths, counts in range.
     pub fn validate(&self) -> Result<(), SweepError> {
         if !(self.edge_length.is_finite() && self.edge_length > 0.0) {
             return Err(SweepError::input("edge_length", self.edge_length, "must be a positive length in mm"));
         }
         if let Some(n) = self.segments {
-            if !(3..=100_000).contains(&n) {
+            if !(3..=MAX_SEGMENTS).contains(&n) {
                 return Err(SweepError::input("segments", n, "must be between 3 and 100000"));
             }
         }
@@ -74,6 +85,24 @@ impl Resolution {
             if !(t.is_finite() && t > 0.0) {
                 return Err(SweepError::input("chord_tol", t, "must be a positive length in mm"));
             }
+        }
+        if self.min_segments > MAX_SEGMENTS {
+            return Err(SweepError::input("min_segments", self.min_segments, "must be at most 100000"));
+        }
+        if !(self.along_tol_factor.is_finite() && self.along_tol_factor > 0.0) {
+            return Err(SweepError::input(
+                "along_tol_factor",
+                self.along_tol_factor,
+                "must be a positive fraction of the edge length",
+            ));
+        }
+        if let Some(a) = self.max_aspect {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(SweepError::input("max_aspect", a, "must be a positive ratio of ring spacings"));
+            }
+        }
+        if !(self.ilt_cutoff.is_finite() && self.ilt_cutoff >= 0.0) {
+            return Err(SweepError::input("ilt_cutoff", self.ilt_cutoff, "must be zero or a positive thickness in mm"));
         }
         Ok(())
     }
@@ -90,6 +119,54 @@ pub struct LayerStack {
 }
 
 impl LayerStack {
+    /// Checks the stack against the loft it selects from: at least one boundary, one region
+    /// per boundary, the lumen first and every region once, boundary indices increasing and
+    /// inside the loft, and a layer order that is a vessel wall (see `boundary_tag`).
+    pub fn validate(&self, loft: &Loft) -> Result<(), SweepError> {
+        let names = || self.regions.iter().map(|r| r.name()).collect::<Vec<_>>().join(", ");
+        if self.boundaries.is_empty() || self.regions.len() != self.boundaries.len() {
+            return Err(SweepError::input(
+                "layers",
+                names(),
+                format!(
+                    "a layer stack needs one region per selected boundary, at least one ({} regions for {} boundaries)",
+                    self.regions.len(),
+                    self.boundaries.len()
+                ),
+            ));
+        }
+        if self.regions[0] != Region::Lumen {
+            return Err(SweepError::input("layers", names(), "the first region must be the lumen"));
+        }
+        if let Some(i) = (1..self.regions.len()).find(|&i| self.regions[..i].contains(&self.regions[i])) {
+            return Err(SweepError::input(
+                "layers",
+                names(),
+                format!("region {} appears twice; name each region once", self.regions[i].name()),
+            ));
+        }
+        let lb = loft.boundary_count();
+        let listed = || format!("{:?}", self.boundaries);
+        if let Some(&b) = self.boundaries.iter().find(|&&b| b >= lb) {
+            return Err(SweepError::input(
+                "stack.boundaries",
+                listed(),
+                format!("boundary {b} does not exist; the loft has {lb} boundaries (0 to {})", lb - 1),
+            ));
+        }
+        if self.boundaries.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(SweepError::input(
+                "stack.boundaries",
+                listed(),
+                "boundary indices must increase from the lumen outwards",
+            ));
+        }
+        for b in 0..self.boundaries.len() {
+            self.boundary_tag(b)?;
+        }
+        Ok(())
+    }
+
     /// The tag of the surface that selected boundary `b` becomes.
     pub fn boundary_tag(&self, b: usize) -> Result<FaceTag, SweepError> {
         if b == 0 {
@@ -98,7 +175,14 @@ impl LayerStack {
         if b + 1 == self.boundaries.len() {
             return Ok(FaceTag::OuterWall);
         }
-        match (self.regions[b], self.regions[b + 1]) {
+        let (Some(&inner), Some(&outer)) = (self.regions.get(b), self.regions.get(b + 1)) else {
+            return Err(SweepError::input(
+                "layers",
+                b,
+                format!("the stack has {} regions; there is no boundary {b} between two of them", self.regions.len()),
+            ));
+        };
+        match (inner, outer) {
             (Region::Ilt, Region::Intima) => Ok(FaceTag::IltIntima),
             (Region::Ilt, Region::Wall) => Ok(FaceTag::IltWall),
             (Region::Intima | Region::IltIntima, Region::Media) => Ok(FaceTag::IntimaMedia),
@@ -202,11 +286,11 @@ impl Model {
 }
 
 /// Ring arc lengths: every station, each station interval split evenly into steps no longer
-/// than `step[i]`.
-pub fn ring_positions(station_s: &[f64], step: &[f64]) -> Vec<f64> {
+/// than `step[i]` (positive: `grid_size` computes them and checks the count they give).
+pub(crate) fn ring_positions(station_s: &[f64], step: &[f64]) -> Vec<f64> {
     let mut rings = vec![station_s[0]];
     for (i, w) in station_s.windows(2).enumerate() {
-        let m = ((w[1] - w[0]) / step[i]).ceil().max(1.0) as usize;
+        let m = ring_steps_on(w[1] - w[0], step[i]) as usize;
         for k in 1..m {
             rings.push(w[0] + (w[1] - w[0]) * k as f64 / m as f64);
         }
@@ -215,63 +299,212 @@ pub fn ring_positions(station_s: &[f64], step: &[f64]) -> Vec<f64> {
     rings
 }
 
+/// How many ring intervals a station interval of length `len` is split into, in f64 so the
+/// count can be checked before it is used.
+fn ring_steps_on(len: f64, step: f64) -> f64 {
+    (len / step).ceil().max(1.0)
+}
+
+/// A resolution field that decides a grid dimension, for the message that refuses a grid too
+/// large: its name, its value and how to ask for less.
+#[derive(Clone, Debug)]
+struct Cause {
+    field: &'static str,
+    value: String,
+    fix: &'static str,
+}
+
+impl Cause {
+    fn new(field: &'static str, value: impl std::fmt::Display, fix: &'static str) -> Cause {
+        Cause { field, value: value.to_string(), fix }
+    }
+}
+
+/// Segments around and the field that decided them: the given count, or the most that the
+/// edge length, the chordal tolerance and the minimum ask for, rounded up to a multiple of 8.
+/// Counted in f64 first, so an absurd request is refused instead of overflowing.
+fn segments(r_max: f64, res: &Resolution) -> Result<(usize, Cause), SweepError> {
+    if let Some(n) = res.segments {
+        return Ok((n, Cause::new("segments", n, "give fewer segments")));
+    }
+    let by_edge = (2.0 * std::f64::consts::PI * r_max / res.edge_length).ceil();
+    let mut want = (by_edge, Cause::new("edge_length", short(res.edge_length), "use a larger edge_length"));
+    if let Some(tol) = res.chord_tol {
+        // A chord of angle 2 pi / n deviates r (1 - cos(pi / n)) from its arc.
+        let c = (1.0 - (tol / r_max).min(1.0)).acos();
+        let by_chord = (std::f64::consts::PI / c).ceil();
+        if by_chord > want.0 {
+            want = (by_chord, Cause::new("chord_tol", short(tol), "use a larger chord_tol"));
+        }
+    }
+    if res.min_segments as f64 > want.0 {
+        want = (res.min_segments as f64, Cause::new("min_segments", res.min_segments, "use a smaller min_segments"));
+    }
+    // The rounding to a multiple of 8 below keeps a count of at most MAX_SEGMENTS (a multiple of
+    // 8) within it.
+    if !(want.0 <= MAX_SEGMENTS as f64) {
+        let c = want.1;
+        return Err(SweepError::input(
+            c.field,
+            &c.value,
+            format!("asks for {} segments around, more than the limit of {MAX_SEGMENTS}; {}", count(want.0), c.fix),
+        ));
+    }
+    let mut n = by_edge as usize;
+    if let Some(tol) = res.chord_tol {
+        let c = (1.0 - (tol / r_max).min(1.0)).acos();
+        n = n.max((std::f64::consts::PI / c).ceil() as usize);
+    }
+    // A multiple of 8 keeps the grid symmetric about both frame axes.
+    Ok((n.max(res.min_segments).div_ceil(8) * 8, want.1))
+}
+
+/// An estimate of the caps' interior points at both ends, for `n` segments: a disk's cap has
+/// about n^2 / 10.9 (rings an equilateral edge 2 pi r / n apart, each about an edge between its
+/// points), an annulus the share of that its area has in the disk of its outer boundary.
+fn cap_points_estimate(loft: &Loft, stack: &LayerStack, n: usize) -> f64 {
+    let disk = (n as f64).powi(2) / 10.0;
+    let ends = [&loft.stations[0], &loft.stations[loft.stations.len() - 1]];
+    ends.iter()
+        .map(|st| {
+            let mut inner = 0.0;
+            let mut share = 0.0;
+            for &b in &stack.boundaries {
+                let r = st.boundaries[b].size();
+                share += (1.0 - (inner / r).powi(2)).clamp(0.0, 1.0);
+                inner = r;
+            }
+            disk * share
+        })
+        .sum()
+}
+
+/// A count or length for a message: as it is up to 1e9, else in exponent form (an absurd
+/// request asks for numbers of hundreds of digits).
+pub(crate) fn count(x: f64) -> String {
+    if x.abs() < 1e9 {
+        format!("{x}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// A value as the user gave it: plain, or in the exponent form where that is shorter and the
+/// plain one long (both exact), so that 1e-300 is not printed with 300 zeros.
+pub(crate) fn short(x: f64) -> String {
+    let (plain, exp) = (format!("{x}"), format!("{x:e}"));
+    if plain.len() > 12 && exp.len() < plain.len() {
+        exp
+    } else {
+        plain
+    }
+}
+
+/// Refuses a model of more than `MAX_VERTICES` vertices (grid and caps), naming the field
+/// that asks for the larger dimension. `fewest` says that `rings` is only the least there can
+/// be (the count before the ring spacing is known).
+fn check_model_size(
+    rings: f64,
+    n: usize,
+    nb: usize,
+    caps: f64,
+    around: &Cause,
+    along: &Cause,
+    fewest: bool,
+) -> Result<(), SweepError> {
+    let grid = rings * (n * nb) as f64;
+    let total = grid + caps;
+    if total <= MAX_VERTICES as f64 {
+        return Ok(());
+    }
+    let c = if caps >= grid || rings < n as f64 { around } else { along };
+    Err(SweepError::input(
+        c.field,
+        &c.value,
+        format!(
+            "the model would have {} {total:.3e} vertices ({}{} rings of {n} segments on {nb} boundaries, plus the end caps), more than the limit of {MAX_VERTICES}; {}",
+            if fewest { "at least" } else { "about" },
+            if fewest { "at least " } else { "" },
+            count(rings),
+            c.fix
+        ),
+    ))
+}
+
 /// Segments around, the ring step along each station interval, and the loft's interpolants
 /// at twice that many angles, from the resolution and the loft's size and profile curvature.
-pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> (usize, Vec<f64>, AngleTable) {
-    let outer = *stack.boundaries.last().unwrap();
+///
+/// Checks `res` and `stack` (against `loft`) first, and refuses a grid larger than
+/// `MAX_SEGMENTS` around or `MAX_VERTICES` in all, estimated before anything of that size
+/// is allocated; the error names the resolution field that asks for it.
+pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(usize, Vec<f64>, AngleTable), SweepError> {
+    res.validate()?;
+    stack.validate(loft)?;
+    let outer = stack.boundaries[stack.boundaries.len() - 1];
     let r_max = loft.stations.iter().map(|st| st.boundaries[outer].radius_range().1).fold(0.0, f64::max);
-    let n = match res.segments {
-        Some(n) => n,
-        None => {
-            let mut n = (2.0 * std::f64::consts::PI * r_max / res.edge_length).ceil() as usize;
-            if let Some(tol) = res.chord_tol {
-                // A chord of angle 2 pi / n deviates r (1 - cos(pi / n)) from its arc.
-                let c = (1.0 - (tol / r_max).min(1.0)).acos();
-                n = n.max((std::f64::consts::PI / c).ceil() as usize);
-            }
-            // A multiple of 8 keeps the grid symmetric about both frame axes.
-            n.max(res.min_segments).div_ceil(8) * 8
-        }
-    };
+    let (n, around) = segments(r_max, res)?;
+    let nb = stack.boundaries.len();
+    let caps = cap_points_estimate(loft, stack, n);
+    // Before the table (2 n interpolants per boundary): the fewest rings there can be, one per
+    // station.
+    let fewest = Cause::new("segments", n, "give fewer segments");
+    check_model_size(loft.stations.len() as f64, n, nb, caps, &around, &fewest, true)?;
     let table = loft.table(2 * n);
     // Along the vessel a chord of length h over a profile of curvature k deviates k h^2 / 8
     // from it. Where the profile bends (the shoulders of the sac) rings are packed closer, so
     // the volume error along is as small as around, instead of paying for fine rings on the
     // straight necks too.
     let tol = res.chord_tol.unwrap_or(res.along_tol_factor * res.edge_length);
+    let curved = match res.chord_tol {
+        Some(t) => Cause::new("chord_tol", short(t), "use a larger chord_tol"),
+        None => Cause::new("along_tol_factor", short(res.along_tol_factor), "use a larger along_tol_factor"),
+    };
     let mut h_max = res.edge_length;
+    let mut straight = Cause::new("edge_length", short(res.edge_length), "use a larger edge_length");
     if let Some(a) = res.max_aspect {
         let inner = stack.boundaries[0];
         let r_min = loft.stations.iter().map(|st| st.boundaries[inner].radius_range().0).fold(f64::INFINITY, f64::min);
-        h_max = h_max.min(a * 2.0 * std::f64::consts::PI * r_min / n as f64);
+        let by_aspect = a * 2.0 * std::f64::consts::PI * r_min / n as f64;
+        if by_aspect < h_max {
+            straight = Cause::new("max_aspect", short(a), "use a larger max_aspect");
+        }
+        h_max = h_max.min(by_aspect);
     }
     // On a bend the outer wall's along-chords also deviate, by about kappa (1 + r kappa) h^2 / 8
     // (the wall's own radius of curvature along is 1 / kappa - r on the inside and the
     // chord sags (rho + r)(h / rho)^2 / 8 on the outside), so the centerline's curvature adds
     // to the profile's.
     let r_out = r_max;
+    let mut rings = 1.0;
+    let mut most = (0.0, &straight);
     let steps = (0..loft.stations.len() - 1)
         .map(|i| {
             let (a, b) = (loft.stations[i].s, loft.stations[i + 1].s);
             let kappa = loft.centerline.max_curvature(a, b).1;
             let k = loft.profile_curvature_on(&table, i) + kappa * (1.0 + r_out * kappa);
-            if k > 0.0 {
-                h_max.min((8.0 * tol / k).sqrt())
+            // h_max.min(sqrt(8 tol / k)), keeping which of the two bounds it is.
+            let (h, cause) = if k > 0.0 && (8.0 * tol / k).sqrt() < h_max {
+                ((8.0 * tol / k).sqrt(), &curved)
             } else {
-                h_max
+                (h_max, &straight)
+            };
+            let m = ring_steps_on(b - a, h);
+            rings += m;
+            if m > most.0 {
+                most = (m, cause);
             }
+            h
         })
         .collect();
-    (n, steps, table)
+    check_model_size(rings, n, nb, caps, &around, most.1, false)?;
+    Ok((n, steps, table))
 }
 
 /// Samples the loft and assembles the region surfaces of `stack`.
 pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tolerances) -> Result<Model, SweepError> {
-    res.validate()?;
-    assert_eq!(stack.regions.len(), stack.boundaries.len());
-    assert_eq!(stack.regions[0], Region::Lumen);
+    // Checks the resolution and the stack, and refuses a grid too large to allocate.
+    let (n, steps, table) = grid_size(loft, stack, res)?;
     let tags: Vec<FaceTag> = (0..stack.boundaries.len()).map(|b| stack.boundary_tag(b)).collect::<Result<_, _>>()?;
-    let (n, steps, table) = grid_size(loft, stack, res);
     let station_s: Vec<f64> = loft.stations.iter().map(|s| s.s).collect();
     let rings = ring_positions(&station_s, &steps);
     let nb = stack.boundaries.len();
@@ -341,9 +574,6 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
                 return Err(SweepError::NonPositiveLumen { radius: radius(k, 0, j), s: rings[k], angle_deg: angle_deg(j, n) });
             }
         }
-    }
-    if !(res.ilt_cutoff.is_finite() && res.ilt_cutoff >= 0.0) {
-        return Err(SweepError::input("ilt_cutoff", res.ilt_cutoff, "must be zero or a positive thickness in mm"));
     }
     let limit: Vec<f64> =
         (0..nb)
@@ -497,7 +727,8 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
                     inner: inner_pts.as_deref().zip(inner_ring.as_deref()),
                 },
                 first_new,
-            );
+            )
+            .map_err(|source| SweepError::Cap { region, outlet: end != 0, source })?;
             new_points.extend(cap.new_points.iter().map(|p| Loft::to_space(&frames[end], *p)));
             // Plane triangles are counter-clockwise about the frame's tangent; the inlet faces
             // backwards (outward is -tangent), the outlet forwards.

@@ -33,11 +33,67 @@ pub struct NurbsCurve {
 /// Degrees up to this evaluate without a heap allocation (the sweep uses 2 and 3).
 const INLINE_DEGREE: usize = 7;
 
+/// Why a [`NurbsCurve`] (its fields set by hand) is not a valid curve.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CurveError {
+    /// A curve of degree p with n control points needs n + p + 1 knots.
+    KnotCount { knots: usize, control: usize, degree: usize },
+    /// A curve of degree p needs at least p + 1 control points.
+    TooFewControlPoints { control: usize, degree: usize },
+    /// Knot `index` is not finite or smaller than the knot before it.
+    Knot { index: usize },
+    /// The domain `[knots[p], knots[n]]` is empty.
+    EmptyDomain,
+}
+
+impl std::fmt::Display for CurveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CurveError::KnotCount { knots, control, degree } => write!(
+                f,
+                "{knots} knots for {control} control points of degree {degree}; a NURBS curve of degree p with n control points needs n + p + 1 knots"
+            ),
+            CurveError::TooFewControlPoints { control, degree } => {
+                write!(f, "{control} control points; a curve of degree {degree} needs at least {}", degree + 1)
+            }
+            CurveError::Knot { index } => {
+                write!(f, "knot {index} is not finite or smaller than the one before; knots must be finite and non-decreasing")
+            }
+            CurveError::EmptyDomain => write!(f, "the curve's parameter domain is empty"),
+        }
+    }
+}
+
+impl std::error::Error for CurveError {}
+
 impl NurbsCurve {
+    /// Checks the invariants that evaluation relies on (the constructors below make only valid
+    /// curves; fields set by hand may not be).
+    pub fn validate(&self) -> Result<(), CurveError> {
+        let (p, n) = (self.degree, self.control.len());
+        if n < p + 1 {
+            return Err(CurveError::TooFewControlPoints { control: n, degree: p });
+        }
+        if self.knots.len() != n + p + 1 {
+            return Err(CurveError::KnotCount { knots: self.knots.len(), control: n, degree: p });
+        }
+        if let Some(index) = (0..self.knots.len()).find(|&i| !self.knots[i].is_finite() || (i > 0 && self.knots[i] < self.knots[i - 1])) {
+            return Err(CurveError::Knot { index });
+        }
+        if !(self.knots[p] < self.knots[n]) {
+            return Err(CurveError::EmptyDomain);
+        }
+        Ok(())
+    }
+
     /// The parameter interval `[knots[p], knots[n + 1]]` on which the curve is defined (n + 1
     /// control points, degree p). For the clamped curves built here that is the whole knot range.
+    /// NaN at both ends for a curve that [`Self::validate`] refuses.
     pub fn domain(&self) -> (f64, f64) {
-        (self.knots[self.degree], self.knots[self.control.len()])
+        match (self.knots.get(self.degree), self.knots.get(self.control.len())) {
+            (Some(&lo), Some(&hi)) if self.validate().is_ok() => (lo, hi),
+            _ => (f64::NAN, f64::NAN),
+        }
     }
 
     /// The point at parameter `u`, clamped into [`Self::domain`].
@@ -45,18 +101,13 @@ impl NurbsCurve {
     /// De Boor's algorithm on the homogeneous control points followed by the division by the
     /// weight (Piegl and Tiller, algorithms A2.1 for the span and A4.1 for the rational point;
     /// de Boor's triangular scheme replaces A4.1's basis-function sum, which it equals). A NaN
-    /// parameter gives a NaN point.
-    ///
-    /// # Panics
-    /// If `knots.len() != control.len() + degree + 1`.
+    /// parameter gives a NaN point, and so does a curve that [`Self::validate`] refuses.
     pub fn eval(&self, u: f64) -> DVec3 {
         let p = self.degree;
-        assert_eq!(
-            self.knots.len(),
-            self.control.len() + p + 1,
-            "a NURBS curve of degree p with n control points needs n + p + 1 knots"
-        );
-        let (lo, hi) = self.domain();
+        if self.validate().is_err() {
+            return DVec3::NAN;
+        }
+        let (lo, hi) = (self.knots[p], self.knots[self.control.len()]);
         let u = u.clamp(lo, hi);
         let k = self.find_span(u);
         let mut inline = [DVec4::ZERO; INLINE_DEGREE + 1];
@@ -438,6 +489,29 @@ mod tests {
         assert!((NurbsCurve::circle_param_for_angle(PI / 4.0) - 0.125).abs() <= 1e-15);
         assert!((NurbsCurve::circle_param_for_angle(PI / 8.0) - 0.0625).abs() > 1e-3);
         assert!(NurbsCurve::circle_param_for_angle(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn hand_made_invalid_curves_evaluate_to_nan() {
+        let (x, y, d) = profile();
+        let good = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
+        assert_eq!(good.validate(), Ok(()));
+        let mut c = good.clone();
+        c.knots.pop();
+        assert!(matches!(c.validate(), Err(CurveError::KnotCount { .. })));
+        assert!(c.eval(1.0).is_nan() && c.domain().0.is_nan());
+        let mut c = good.clone();
+        c.control.clear();
+        assert!(matches!(c.validate(), Err(CurveError::TooFewControlPoints { control: 0, degree: 3 })));
+        assert!(c.eval(1.0).is_nan());
+        let mut c = good.clone();
+        c.knots[5] = f64::NAN;
+        assert_eq!(c.validate(), Err(CurveError::Knot { index: 5 }));
+        let mut c = good;
+        let k = c.knots[0];
+        c.knots.fill(k);
+        assert_eq!(c.validate(), Err(CurveError::EmptyDomain));
+        assert!(c.eval(0.0).is_nan());
     }
 
     #[test]

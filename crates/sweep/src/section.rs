@@ -120,7 +120,26 @@ impl Shape {
         Ok(Shape::Contour { points: pts, angles })
     }
 
-    /// The boundary's distance from the centre along the ray at angle theta.
+    /// Why the shape cannot be used, if it cannot: a `Contour` that is not what
+    /// [`Shape::contour`] makes of its points (fewer than three, angles not one per point, or
+    /// not normalised), also as the base of an offset or a crescent. The other shapes' numbers
+    /// are checked where they are used, by the radii they give.
+    pub fn defect(&self) -> Option<String> {
+        match self {
+            Shape::Contour { points, angles } => match Shape::contour(points) {
+                Err(e) => Some(format!("the contour is invalid: {e}")),
+                Ok(Shape::Contour { points: p, angles: a }) if &p == points && &a == angles => None,
+                Ok(_) => Some(
+                    "the contour's points and angles are not normalised; build contours with Shape::contour".into(),
+                ),
+            },
+            Shape::Offset { base, .. } | Shape::Crescent { base, .. } => base.defect(),
+            _ => None,
+        }
+    }
+
+    /// The boundary's distance from the centre along the ray at angle theta (NaN for a
+    /// contour with fewer than two points or not one angle per point; see [`Shape::defect`]).
     pub fn radius_at(&self, theta: f64) -> f64 {
         match self {
             Shape::Circle { radius } => *radius,
@@ -141,6 +160,9 @@ impl Shape {
                 // The edge whose angular span holds t: after the last point whose angle is at
                 // most t (the wrap-around edge when t is before the first angle).
                 let n = points.len();
+                if n < 2 || angles.len() != n {
+                    return f64::NAN;
+                }
                 let i = match angles.partition_point(|&a| a <= t) {
                     0 => n - 1,
                     k => k - 1,
@@ -296,6 +318,23 @@ mod tests {
         ];
         let e = Shape::contour(&pts).unwrap_err();
         assert!(e.contains("star-shaped"), "{e}");
+    }
+
+    #[test]
+    fn hand_made_contours_are_refused_not_evaluated_out_of_range() {
+        let empty = Shape::Contour { points: vec![], angles: vec![] };
+        assert!(empty.radius_at(1.0).is_nan());
+        assert!(empty.defect().unwrap().contains("at least 3"));
+        let sq = Shape::contour(&[DVec2::new(1.0, 1.0), DVec2::new(-1.0, 1.0), DVec2::new(-1.0, -1.0), DVec2::new(1.0, -1.0)])
+            .unwrap();
+        assert_eq!(sq.defect(), None);
+        let Shape::Contour { points, mut angles } = sq.clone() else { panic!() };
+        angles.pop();
+        let short = Shape::Contour { points: points.clone(), angles };
+        assert!(short.radius_at(0.3).is_nan());
+        let wrapped = Shape::Offset { base: Box::new(short), by: 1.0 };
+        assert!(wrapped.defect().unwrap().contains("Shape::contour"));
+        assert_eq!(Shape::Crescent { base: Box::new(sq), depth: 0.1, angle: 0.0, width: 1.0 }.defect(), None);
     }
 
     #[test]

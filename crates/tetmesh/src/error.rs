@@ -4,6 +4,7 @@
 
 use centerline::CenterlineError;
 use std::fmt;
+use sweep::caps::CapError;
 use sweep::SweepError;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +24,10 @@ pub enum MeshError {
     ///
     /// How to fix: mesh the model with the loft it was built from.
     Frames(CenterlineError),
+    /// The lumen's core disk could not be triangulated (the cause says why).
+    ///
+    /// How to fix: a model with fewer segments.
+    Core(CapError),
     /// A volume mesh handed to the quality measures is not consistent (`reason` says where).
     ///
     /// How to fix: measure meshes made by `mesh_volume`, or keep every block's connectivity one
@@ -41,7 +46,7 @@ impl MeshError {
         match self {
             MeshError::Input { .. } | MeshError::InvalidMesh { .. } => true,
             MeshError::Sweep(e) => e.is_input(),
-            MeshError::Inverted { .. } | MeshError::Frames(_) => false,
+            MeshError::Inverted { .. } | MeshError::Frames(_) | MeshError::Core(_) => false,
         }
     }
 }
@@ -63,6 +68,7 @@ impl fmt::Display for MeshError {
             ),
             MeshError::Sweep(e) => write!(f, "{e}"),
             MeshError::Frames(e) => write!(f, "centerline frames between rings: {e}"),
+            MeshError::Core(e) => write!(f, "the lumen's core disk cannot be triangulated: {e}"),
             MeshError::InvalidMesh { reason } => write!(f, "invalid volume mesh: {reason}"),
         }
     }
@@ -73,6 +79,7 @@ impl std::error::Error for MeshError {
         match self {
             MeshError::Sweep(e) => Some(e),
             MeshError::Frames(e) => Some(e),
+            MeshError::Core(e) => Some(e),
             _ => None,
         }
     }

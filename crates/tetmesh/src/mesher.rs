@@ -125,12 +125,31 @@ fn row_region(rows: &[Row], r: usize, regions: &[Region]) -> Region {
     }
 }
 
+/// The most elements through one layer (and boundary layers in all) `mesh_volume` accepts.
+pub const MAX_LAYERS: usize = 1000;
+
+/// The most nodes (before quadratic mid-edge nodes) a volume mesh may have: node ids are `u32`
+/// and Tet10 adds about seven mid-edge nodes per node; a mesh this size is already tens of GB.
+/// `mesh_volume` estimates the count from the model and the options before it allocates
+/// anything and refuses a larger one, naming the option (or the model's segments) that asks for
+/// it.
+pub const MAX_NODES: usize = 100_000_000;
+
 fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
     if opts.wall_layers == 0 {
         return Err(MeshError::input("wall_layers", 0, "give at least 1 element through each wall layer"));
     }
+    if opts.wall_layers > MAX_LAYERS {
+        return Err(MeshError::input("wall_layers", opts.wall_layers, format!("must be at most {MAX_LAYERS}")));
+    }
     if opts.ilt_layers == Some(0) {
         return Err(MeshError::input("ilt_layers", 0, "give at least 1 element through the thrombus"));
+    }
+    if let Some(m) = opts.ilt_layers.filter(|&m| m > MAX_LAYERS) {
+        return Err(MeshError::input("ilt_layers", m, format!("must be at most {MAX_LAYERS}")));
+    }
+    if !(opts.edge_length.is_finite() && opts.edge_length > 0.0) {
+        return Err(MeshError::input("edge_length", opts.edge_length, "must be a positive length in mm"));
     }
     if let Some(bl) = opts.boundary_layer {
         if !(bl.first_height.is_finite() && bl.first_height > 0.0) {
@@ -145,6 +164,9 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
                 0,
                 "give at least 1 boundary layer, or leave the boundary layer out",
             ));
+        }
+        if bl.count > MAX_LAYERS {
+            return Err(MeshError::input("bl_count", bl.count, format!("must be at most {MAX_LAYERS}")));
         }
         let total: f64 = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).sum();
         let r_min = (0..model.rings.len())
@@ -164,6 +186,41 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
         }
     }
     Ok(())
+}
+
+/// Refuses a mesh of more than `MAX_NODES` nodes, estimated as the rings times the template:
+/// `nrow` rows of `segments` nodes and the core disk (about segments^2 / 10.9 points, counted
+/// as segments^2 / 5). The error names what asks for most of it: the segments (the core, or
+/// many rings) or the layer counts (the rows).
+fn check_size(opts: &VolumeOptions, model: &Model, nrow: usize, ilt_count: usize) -> Result<(), MeshError> {
+    let (n, nr) = (model.segments as f64, model.rings.len() as f64);
+    let core = n * n / 5.0;
+    let total = nr * (nrow as f64 * n + core);
+    if total <= MAX_NODES as f64 {
+        return Ok(());
+    }
+    let ilt = model.stack.regions.contains(&Region::Ilt);
+    let walls = model.stack.regions.len() - 1 - usize::from(ilt);
+    // Rows each option adds, against the core's share in rows of `segments` nodes.
+    let bl = opts.boundary_layer.map_or(0, |b| b.count);
+    let rows = [
+        ("wall_layers", opts.wall_layers.to_string(), opts.wall_layers * walls, "fewer wall_layers"),
+        ("ilt_layers", ilt_count.to_string(), if ilt { ilt_count } else { 0 }, "fewer ilt_layers"),
+        ("bl_count", bl.to_string(), bl, "fewer boundary layers"),
+    ];
+    let (field, value, fix) = match rows.iter().max_by_key(|r| r.2) {
+        Some((f, v, r, fix)) if *r as f64 > core / n => (*f, v.clone(), *fix),
+        _ => ("segments", model.segments.to_string(), "a model with fewer segments or rings (a larger edge length)"),
+    };
+    Err(MeshError::input(
+        field,
+        value,
+        format!(
+            "the volume mesh would have about {total:.3e} nodes ({} rings of {nrow} rows of {} nodes and a core disk), more than the limit of {MAX_NODES}; use {fix}",
+            model.rings.len(),
+            model.segments
+        ),
+    ))
 }
 
 /// Meshes the whole model (every region of its stack) into one conforming volume mesh.
@@ -188,13 +245,26 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     let mut ilt_count = 1;
     for b in 1..nb {
         let m = if regions[b] == Region::Ilt {
-            ilt_count = opts.ilt_layers.unwrap_or_else(|| {
-                let t_max = (0..nr)
-                    .flat_map(|k| (0..n).map(move |j| (k, j)))
-                    .map(|(k, j)| model.radius(k, b, j) - model.radius(k, b - 1, j))
-                    .fold(0.0, f64::max);
-                ((t_max / opts.edge_length).ceil() as usize).max(2)
-            });
+            ilt_count = match opts.ilt_layers {
+                Some(m) => m,
+                None => {
+                    let t_max = (0..nr)
+                        .flat_map(|k| (0..n).map(move |j| (k, j)))
+                        .map(|(k, j)| model.radius(k, b, j) - model.radius(k, b - 1, j))
+                        .fold(0.0, f64::max);
+                    let m = (t_max / opts.edge_length).ceil();
+                    if m > MAX_LAYERS as f64 {
+                        return Err(MeshError::input(
+                            "edge_length",
+                            opts.edge_length,
+                            format!(
+                                "asks for {m:.3e} elements through the {t_max} mm thick thrombus, more than the limit of {MAX_LAYERS}; give ilt_layers or a larger edge_length"
+                            ),
+                        ));
+                    }
+                    (m as usize).max(2)
+                }
+            };
             ilt_count
         } else {
             opts.wall_layers
@@ -205,6 +275,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         rows.push(Row::Boundary(b));
     }
     let nrow = rows.len();
+    check_size(opts, model, nrow, ilt_count)?;
     let cos_sin: Vec<DVec2> = (0..n)
         .map(|j| {
             let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
@@ -222,7 +293,8 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     let core = triangulate_cap(
         &CapInput { center: DVec2::ZERO, outer: (&core_pts, &core_ids), inner: None },
         (nrow * n) as u32,
-    );
+    )
+    .map_err(MeshError::Core)?;
     let ntemplate = nrow * n + core.new_points.len();
     // Template triangles (and quads for Hex8), with their region; core triangles refer to row 0.
     let mut tri: Vec<([u32; 3], Region)> = Vec::new();

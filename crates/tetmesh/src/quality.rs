@@ -21,6 +21,7 @@
 //! parallel floating-point reduction would not do: rayon splits work according to the number of
 //! threads, and summation order changes the last bits of a sum.
 
+use crate::error::MeshError;
 use aneumesh_core::volume::{CellBlock, CellKind, VolumeMesh};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -307,18 +308,9 @@ fn measure(kind: CellKind, p: &[DVec3]) -> CellMeasure {
 }
 
 /// Applies `f` to every cell of `block` in parallel, returning the results in cell order.
+/// Requires [`check_blocks`] to have passed.
 fn per_cell<T: Send>(m: &VolumeMesh, block: &CellBlock, f: impl Fn(CellKind, &[DVec3]) -> T + Sync + Send) -> Vec<T> {
     let npc = block.kind.nodes();
-    // A length mismatch would silently shift every later cell onto the wrong nodes.
-    assert_eq!(
-        block.conn.len(),
-        npc * block.region.len(),
-        "a {:?} block has {} connectivity entries for {} cells; it needs {} per cell",
-        block.kind,
-        block.conn.len(),
-        block.region.len(),
-        npc
-    );
     block
         .conn
         .par_chunks_exact(npc)
@@ -433,14 +425,39 @@ fn nearest_rank(sorted: &[f64], percent: usize) -> f64 {
     sorted[rank - 1]
 }
 
+/// Every cell block has `kind.nodes()` connectivity entries per cell and node ids in range: a
+/// length mismatch would silently shift every later cell onto the wrong nodes.
+fn check_blocks(m: &VolumeMesh) -> Result<(), MeshError> {
+    for (i, block) in m.cells.iter().enumerate() {
+        let npc = block.kind.nodes();
+        if block.conn.len() != npc * block.region.len() {
+            return Err(MeshError::InvalidMesh {
+                reason: format!(
+                    "cell block {i} ({:?}) has {} connectivity entries for {} cells; it needs {npc} per cell",
+                    block.kind,
+                    block.conn.len(),
+                    block.region.len()
+                ),
+            });
+        }
+        if let Some(&v) = block.conn.iter().find(|&&v| v as usize >= m.nodes.len()) {
+            return Err(MeshError::InvalidMesh {
+                reason: format!("cell block {i} refers to node {v}, but the mesh has {} nodes", m.nodes.len()),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The quality summary of every region present in `m`, in ascending region id.
 ///
 /// Tet10 cells are measured on their four corner nodes. Runs in parallel with rayon and gives
 /// the same result, bit for bit, on any number of threads (see the module documentation).
 ///
-/// Panics if a block's connectivity length is not `kind.nodes()` times its cell count, or a
-/// node id is out of range.
-pub fn quality(m: &VolumeMesh, t: &Thresholds) -> Vec<RegionQuality> {
+/// Refuses (`MeshError::InvalidMesh`) a block whose connectivity length is not `kind.nodes()`
+/// times its cell count, or a node id out of range.
+pub fn quality(m: &VolumeMesh, t: &Thresholds) -> Result<Vec<RegionQuality>, MeshError> {
+    check_blocks(m)?;
     let regions = m.region_ids();
     let mut acc: Vec<Accumulator> = regions.iter().map(|_| Accumulator::new()).collect();
     for block in &m.cells {
@@ -451,20 +468,21 @@ pub fn quality(m: &VolumeMesh, t: &Thresholds) -> Vec<RegionQuality> {
             acc[i].add(c, t);
         }
     }
-    regions.iter().zip(acc).map(|(&r, a)| a.finish(r)).collect()
+    Ok(regions.iter().zip(acc).map(|(&r, a)| a.finish(r)).collect())
 }
 
 /// The sum of all signed cell volumes (mm^3), with the volume conventions of
 /// `RegionQuality::volume`. Summed sequentially in block and cell order, so the result does
-/// not depend on the thread count.
-pub fn total_volume(m: &VolumeMesh) -> f64 {
+/// not depend on the thread count. Refuses what [`quality`] refuses.
+pub fn total_volume(m: &VolumeMesh) -> Result<f64, MeshError> {
+    check_blocks(m)?;
     let mut v = 0.0;
     for block in &m.cells {
         for c in per_cell(m, block, cell_volume) {
             v += c;
         }
     }
-    v
+    Ok(v)
 }
 
 #[cfg(test)]
@@ -941,7 +959,7 @@ mod tests {
     #[test]
     fn quality_of_a_hand_built_mesh() {
         let m = hand_mesh();
-        let q = quality(&m, &Thresholds::default());
+        let q = quality(&m, &Thresholds::default()).unwrap();
         assert_eq!(q.iter().map(|r| r.region).collect::<Vec<_>>(), vec![1, 2, 6, 7]);
         let kuhn_rr = 3f64.sqrt() * (2f64.sqrt() - 1.0);
         let right_rr = 3f64.sqrt() - 1.0;
@@ -1004,8 +1022,8 @@ mod tests {
         assert!(r7.min_scaled_jacobian.is_nan());
 
         let sum: f64 = q.iter().map(|r| r.volume).sum();
-        assert_close!(total_volume(&m), sum, 1e-12);
-        assert_close!(total_volume(&m), 0.5 + 1.0 / 3.0 + 2.5 + 1.0 / 6.0 + SLIVER_H / 3.0 + 8.0 / 3.0, 1e-12);
+        assert_close!(total_volume(&m).unwrap(), sum, 1e-12);
+        assert_close!(total_volume(&m).unwrap(), 0.5 + 1.0 / 3.0 + 2.5 + 1.0 / 6.0 + SLIVER_H / 3.0 + 8.0 / 3.0, 1e-12);
     }
 
     #[test]
@@ -1016,7 +1034,7 @@ mod tests {
         let under = Thresholds { min_dihedral_deg: 45.0 - 1e-9, ..Thresholds::default() };
         let over = Thresholds { min_dihedral_deg: 45.0 + 1e-9, ..Thresholds::default() };
         let count = |t: &Thresholds| -> usize {
-            quality(&m, t).iter().filter(|r| r.region == 1 || r.region == 6).map(|r| r.below_dihedral).sum()
+            quality(&m, t).unwrap().iter().filter(|r| r.region == 1 || r.region == 6).map(|r| r.below_dihedral).sum()
         };
         assert_eq!(count(&under), 0);
         assert_eq!(count(&over), 6);
@@ -1027,7 +1045,7 @@ mod tests {
         let mut m = hand_mesh();
         // Node 28 is a corner of the Tet10 (region 7): corner nodes count even for Tet10.
         m.nodes[28] = DVec3::NAN;
-        let q = quality(&m, &Thresholds::default());
+        let q = quality(&m, &Thresholds::default()).unwrap();
         let r7 = q.iter().find(|r| r.region == 7).unwrap();
         assert!(r7.min_dihedral.is_nan() && r7.min_radius_ratio.is_nan() && r7.volume.is_nan());
         assert_eq!((r7.below_dihedral, r7.below_radius_ratio), (2, 2));
@@ -1036,11 +1054,16 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "connectivity entries")]
-    fn a_short_connectivity_is_rejected() {
+    fn a_short_connectivity_or_a_missing_node_is_rejected() {
         let mut m = hand_mesh();
         m.cells[0].conn.pop();
-        quality(&m, &Thresholds::default());
+        let e = quality(&m, &Thresholds::default()).unwrap_err();
+        assert!(e.is_input() && e.to_string().contains("connectivity entries"), "{e}");
+        assert!(matches!(total_volume(&m), Err(MeshError::InvalidMesh { .. })));
+        let mut m = hand_mesh();
+        m.cells[0].conn[0] = m.nodes.len() as u32;
+        let e = quality(&m, &Thresholds::default()).unwrap_err();
+        assert!(e.to_string().contains("refers to node"), "{e}");
     }
 
     /// Thousands of jittered tets (some inverted, some slivers), hexes and wedges, in three
@@ -1083,7 +1106,7 @@ mod tests {
         let t = Thresholds::default();
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| (quality(&m, &t), total_volume(&m)))
+            pool.install(|| (quality(&m, &t).unwrap(), total_volume(&m).unwrap()))
         };
         let (q1, v1) = run(1);
         let (q2, v2) = run(2);

@@ -172,7 +172,7 @@ fn arch_volume_meshes_conform() {
     let m = mesh_volume(&loft, &model, &VolumeOptions::default()).unwrap();
     check_tets(&model, &m);
     assert_eq!(m.region_ids(), vec![1, 3, 4, 5]);
-    for r in quality(&m, &Thresholds::default()) {
+    for r in quality(&m, &Thresholds::default()).unwrap() {
         assert!(r.min_volume > 0.0 && r.min_dihedral > 5.0, "region {}: {r:?}", r.region);
     }
     let hex = mesh_volume(&loft, &model, &VolumeOptions { element: Element::Hex8, ..Default::default() }).unwrap();

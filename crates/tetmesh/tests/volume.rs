@@ -177,7 +177,7 @@ fn default_case_quality_meets_the_targets() {
     let (loft, model) = case(&IdealizedParams::default(), RegionSet::Layered, &volume_res());
     let m = mesh_volume(&loft, &model, &VolumeOptions::default()).unwrap();
     check_tets(&model, &m);
-    let q = quality(&m, &Thresholds::default());
+    let q = quality(&m, &Thresholds::default()).unwrap();
     assert_eq!(q.len(), 4);
     for r in &q {
         assert!(r.min_dihedral >= 10.0, "region {}: min dihedral {}", r.region, r.min_dihedral);
@@ -195,7 +195,7 @@ fn thrombus_cutoff_trims_the_knife_edge_and_still_conforms() {
         let (loft, model) = case(&p, RegionSet::Layered, &Resolution { ilt_cutoff: cutoff, ..volume_res() });
         let m = mesh_volume(&loft, &model, &VolumeOptions::default()).unwrap();
         check_tets(&model, &m);
-        quality(&m, &Thresholds::default()).into_iter().find(|r| r.region == Region::Ilt.id()).unwrap()
+        quality(&m, &Thresholds::default()).unwrap().into_iter().find(|r| r.region == Region::Ilt.id()).unwrap()
     };
     let (exact, trimmed) = (min_ilt(0.0), min_ilt(0.3));
     assert!(exact.min_volume > 0.0 && trimmed.min_volume > 0.0);
@@ -238,7 +238,7 @@ fn ending_thrombus_leaves_no_flat_elements() {
     let p = IdealizedParams { wall_thickness_ilt: 4.0, ..Default::default() };
     let (loft, model) = case(&p, RegionSet::Layered, &volume_res());
     let m = mesh_volume(&loft, &model, &VolumeOptions::default()).unwrap();
-    let q = quality(&m, &Thresholds::default());
+    let q = quality(&m, &Thresholds::default()).unwrap();
     let ilt = q.iter().find(|r| r.region == Region::Ilt.id()).unwrap();
     eprintln!(
         "ILT min dihedral {} radius ratio {} below {}",

@@ -3,7 +3,7 @@
 //! keywords.
 
 use super::owner::owners_unchecked;
-use super::{block_starts, check_names, check_structure, expect_ok, Names};
+use super::{block_starts, check_names, check_structure, Names, VolumeError};
 use crate::num::{push_f64, push_int};
 use aneumesh_core::{CellKind, VolumeMesh};
 use std::collections::BTreeSet;
@@ -39,13 +39,13 @@ fn element_type(kind: CellKind) -> &'static str {
 /// No materials, sections or steps: the file is the mesh part of an analysis, to be
 /// `*INCLUDE`d.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If the mesh fails [`super::validate`].
-pub fn inp(m: &VolumeMesh, names: &Names) -> String {
-    expect_ok(check_structure(m));
-    expect_ok(check_names(m, names));
-    let owners = expect_ok(owners_unchecked(m));
+/// What [`super::validate`] finds.
+pub fn inp(m: &VolumeMesh, names: &Names) -> Result<String, VolumeError> {
+    check_structure(m)?;
+    check_names(m, names)?;
+    let owners = owners_unchecked(m)?;
     let mut out = String::with_capacity(256 + 72 * m.nodes.len() + 56 * m.cell_count());
 
     out.push_str("*HEADING\naneumesh volume mesh, units mm\n*NODE\n");
@@ -124,5 +124,5 @@ pub fn inp(m: &VolumeMesh, names: &Names) -> String {
             out.push('\n');
         }
     }
-    out
+    Ok(out)
 }

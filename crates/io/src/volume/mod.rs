@@ -69,9 +69,9 @@ pub fn default_region_name(id: u32) -> String {
     }
 }
 
-/// Why a [`VolumeMesh`] cannot be written. Writers check the mesh first and panic with this
-/// message (a caller's bug); the CLI calls [`validate`] itself to report it. Cell and face
-/// numbers are 0-based positions in global cell and face order (see the module docs).
+/// Why a [`VolumeMesh`] cannot be written. Writers check the mesh first and return this; a
+/// caller can also run [`validate`] on its own. Cell and face numbers are 0-based positions in
+/// global cell and face order (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub enum VolumeError {
     /// A cell block's `conn` is not `kind.nodes() * region.len()` long.
@@ -285,12 +285,6 @@ pub(crate) fn check_names(m: &VolumeMesh, names: &Names) -> Result<(), VolumeErr
     };
     check("region", m.region_ids(), names.region)?;
     check("face", m.face_ids(), names.face)
-}
-
-/// The writers' entry check. A writer returns bytes, not a `Result`, so an invalid mesh is a
-/// programming error here; the message still says what is wrong and how to fix it.
-pub(crate) fn expect_ok<T>(r: Result<T, VolumeError>) -> T {
-    r.unwrap_or_else(|e| panic!("aneumesh-io: cannot write volume mesh: {e}"))
 }
 
 /// Corner nodes of a face: the nodes that define it (a `Tri6`'s mid-edge nodes are not).

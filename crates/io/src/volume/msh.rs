@@ -5,7 +5,7 @@
 //! physical tag = our id, named by [`Names`]. Interface faces (the lumen wall, layer
 //! interfaces) are written as surface elements like boundary faces; they lie inside the mesh.
 
-use super::{block_starts, check_names, check_structure, expect_ok, gmsh_order, Names};
+use super::{block_starts, check_names, check_structure, gmsh_order, Names, VolumeError};
 use crate::num::{push_f64, push_int};
 use aneumesh_core::{CellKind, FaceKind, VolumeMesh};
 use glam::DVec3;
@@ -233,12 +233,12 @@ type Entity = (i32, u32);
 /// `int`, `size_t` (8 bytes) and `double`, as the manual specifies for 4.1; `$PhysicalNames`
 /// stays text in both.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If the mesh fails the structural checks or the name checks of [`super::validate`].
-pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Vec<u8> {
-    expect_ok(check_structure(m));
-    expect_ok(check_names(m, names));
+/// What the structural checks and the name checks of [`super::validate`] find.
+pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
+    check_structure(m)?;
+    check_names(m, names)?;
     let groups = groups(m);
     let regions = m.region_ids();
     let faces = m.face_ids();
@@ -372,7 +372,7 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Vec<u8> {
         });
     }
     out.end_section("$EndElements");
-    out.buf
+    Ok(out.buf)
 }
 
 /// Gmsh MSH 2.2, ASCII (`binary == false`) or binary, the version MFEM and gmshToFoam read.
@@ -388,12 +388,12 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Vec<u8> {
 /// `int`s (number, physical, elementary, nodes); nodes are an `int` number and three
 /// `double`s, all little-endian.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If the mesh fails the structural checks or the name checks of [`super::validate`].
-pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Vec<u8> {
-    expect_ok(check_structure(m));
-    expect_ok(check_names(m, names));
+/// What the structural checks and the name checks of [`super::validate`] find.
+pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
+    check_structure(m)?;
+    check_names(m, names)?;
     let mut out = Out::new(binary, 256 + 64 * m.nodes.len() + 48 * m.cell_count());
     out.mesh_format("2.2");
     out.physical_names(m, names);
@@ -447,5 +447,5 @@ pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Vec<u8> {
         }
     }
     out.end_section("$EndElements");
-    out.buf
+    Ok(out.buf)
 }

@@ -12,7 +12,7 @@
 //! varying length (one cell per row).
 
 use super::owner::owners_unchecked;
-use super::{check_structure, corner_count, expect_ok, vtk_order, FaceOwner};
+use super::{check_structure, corner_count, vtk_order, FaceOwner, VolumeError};
 use crate::num::push_int;
 use crate::vtkdata::{data_array, for_each_row, push_row, vtk_file_open, Rows, Value, ROW};
 use aneumesh_core::{CellKind, VolumeMesh};
@@ -75,11 +75,11 @@ impl CellArrays {
 ///
 /// `binary == true` writes `format="binary"` arrays (inline base64, as [`crate::vtp`]).
 ///
-/// # Panics
+/// # Errors
 ///
-/// If the mesh fails the structural checks of [`super::validate`].
-pub fn vtu(m: &VolumeMesh, binary: bool) -> String {
-    expect_ok(check_structure(m));
+/// What the structural checks of [`super::validate`] find.
+pub fn vtu(m: &VolumeMesh, binary: bool) -> Result<String, VolumeError> {
+    check_structure(m)?;
     let a = CellArrays::new(m);
     let n = m.nodes.len();
     let c = m.cell_count();
@@ -115,7 +115,7 @@ pub fn vtu(m: &VolumeMesh, binary: bool) -> String {
     out.push_str("      </Cells>\n");
 
     out.push_str("    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
-    out
+    Ok(out)
 }
 
 /// The faces tagged `face_id` as VTK XML PolyData, the layout SimVascular and svMultiPhysics
@@ -131,25 +131,25 @@ pub fn vtu(m: &VolumeMesh, binary: bool) -> String {
 ///
 /// A `face_id` the mesh does not have gives a valid file with no points and no polygons.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If the mesh fails the structural checks of [`super::validate`] or a face has no owner.
-pub fn face_vtp(m: &VolumeMesh, face_id: u32, binary: bool) -> String {
-    expect_ok(check_structure(m));
-    let owners = expect_ok(owners_unchecked(m));
-    face_vtp_with(m, &owners, face_id, binary)
+/// What the structural checks of [`super::validate`] find, or a face without an owner.
+pub fn face_vtp(m: &VolumeMesh, face_id: u32, binary: bool) -> Result<String, VolumeError> {
+    check_structure(m)?;
+    let owners = owners_unchecked(m)?;
+    Ok(face_vtp_with(m, &owners, face_id, binary))
 }
 
 /// [`face_vtp`] for every face id of the mesh, ascending: `(face id, file)`. Finds the owners
 /// once for all files, where calling [`face_vtp`] per id would find them once per file.
 ///
-/// # Panics
+/// # Errors
 ///
 /// As [`face_vtp`].
-pub fn face_vtps(m: &VolumeMesh, binary: bool) -> Vec<(u32, String)> {
-    expect_ok(check_structure(m));
-    let owners = expect_ok(owners_unchecked(m));
-    m.face_ids().into_iter().map(|id| (id, face_vtp_with(m, &owners, id, binary))).collect()
+pub fn face_vtps(m: &VolumeMesh, binary: bool) -> Result<Vec<(u32, String)>, VolumeError> {
+    check_structure(m)?;
+    let owners = owners_unchecked(m)?;
+    Ok(m.face_ids().into_iter().map(|id| (id, face_vtp_with(m, &owners, id, binary))).collect())
 }
 
 fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: bool) -> String {
@@ -247,11 +247,11 @@ impl Legacy {
 /// `binary == true` writes `BINARY`: the keywords stay text, the values are big-endian (as
 /// the legacy format requires), `int` 4 bytes and `double` 8, each block followed by a newline.
 ///
-/// # Panics
+/// # Errors
 ///
-/// If the mesh fails the structural checks of [`super::validate`].
-pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Vec<u8> {
-    expect_ok(check_structure(m));
+/// What the structural checks of [`super::validate`] find.
+pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> {
+    check_structure(m)?;
     let a = CellArrays::new(m);
     let n = m.nodes.len();
     let c = m.cell_count();
@@ -294,5 +294,5 @@ pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Vec<u8> {
     out.line("SCALARS GlobalNodeID int 1");
     out.line("LOOKUP_TABLE default");
     out.values(&a.global_node_id, Rows::Every(ROW));
-    out.buf
+    Ok(out.buf)
 }

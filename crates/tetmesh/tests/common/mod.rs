@@ -132,7 +132,7 @@ pub fn check_hexes(model: &Model, m: &VolumeMesh) {
         let want = if is_interface(*id) { 2 } else { 1 };
         assert_eq!(count, want, "face {f:?} tagged {id} is in {count} cells");
     }
-    let q = quality(m, &Thresholds::default());
+    let q = quality(m, &Thresholds::default()).unwrap();
     assert_eq!(q.len(), model.regions.len());
     for r in &q {
         assert!(r.min_scaled_jacobian > 0.0 && r.min_volume > 0.0, "region {}: {r:?}", r.region);
