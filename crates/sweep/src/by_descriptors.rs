@@ -185,7 +185,41 @@ fn check_thickness(field: &str, v: f64) -> Result<(), SweepError> {
 /// onset (1%), a wall and thrombus that leave no lumen at some station, and a model `length`
 /// too short for the sac plus a neck of `MIN_NECK_FRACTION` of its diameter each side (the
 /// message gives the length that is enough; `min_length` computes it).
+///
+/// In the code: `check_request` (each given value), `fill` (steps 1 to 4), the range of the
+/// filled values, `check_consistent`, step 5, `check_sac`, `check_lumen`, then the length.
 pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
+    check_request(req)?;
+    let filled = fill(req);
+    let Filled { d_max, l_aaa, d_pn, .. } = &filled;
+    // Filled values can still be out of range (a product of huge inputs overflows).
+    for (name, v) in [("d_max", d_max), ("l_aaa", l_aaa), ("d_pn", d_pn)] {
+        if !(v.v.is_finite() && v.v > 0.0) {
+            return Err(SweepError::input(
+                name,
+                v.v,
+                format!("must come out as a positive, finite number of millimetres ({})", v.describe(name)),
+            ));
+        }
+    }
+    check_consistent(&filled)?;
+    let d_dn = match req.d_dn {
+        Some(v) => Value::given(v),
+        None => Value { v: d_pn.v, src: Source::Default("d_pn (equal necks)".into()) },
+    };
+    let r = Resolved { d_max: d_max.v, l_aaa: l_aaa.v, d_pn: d_pn.v, d_dn: d_dn.v, beta: req.beta.unwrap_or(1.0) };
+    check_sac(&r, d_max, d_pn, &d_dn)?;
+    check_lumen(req, &r)?;
+    let need = min_length(&r);
+    if req.length < need {
+        return Err(length_error(req.length, &r, continuous_span_factor(&r) * r.l_aaa, need));
+    }
+    Ok(r)
+}
+
+/// Each given value on its own: sizes and ratios positive and finite, beta in (0, 1], the
+/// model length positive, the wall and thrombus thicknesses zero or positive.
+fn check_request(req: &DescriptorRequest) -> Result<(), SweepError> {
     for (f, v) in [("d_max", req.d_max), ("l_aaa", req.l_aaa), ("d_pn", req.d_pn), ("d_dn", req.d_dn)] {
         check_positive(f, v, " of millimetres")?;
     }
@@ -206,22 +240,35 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
     check_thickness("wall_thickness_intima", req.wall_thickness_intima)?;
     check_thickness("wall_thickness_media", req.wall_thickness_media)?;
     check_thickness("wall_thickness_adventitia", req.wall_thickness_adventitia)?;
-    check_thickness("wall_thickness_ILT", req.wall_thickness_ilt)?;
+    check_thickness("wall_thickness_ILT", req.wall_thickness_ilt)
+}
 
-    let chi = req.chi.map(Value::given);
-    let gamma = req.gamma.map(Value::given);
-    let mut d_max = req.d_max.map(Value::given);
-    let mut l_aaa = req.l_aaa.map(Value::given);
-    let mut d_pn = req.d_pn.map(Value::given);
+/// The request's sizes after filling (steps 1 to 4 of `resolve`), each with where it came
+/// from, and the given ratios.
+struct Filled {
+    d_max: Value,
+    l_aaa: Value,
+    d_pn: Value,
+    chi: Option<Value>,
+    gamma: Option<Value>,
+}
 
-    // Step 1, the relations, until nothing changes (at most three values can be filled).
-    let propagate = |d_max: &mut Option<Value>, l_aaa: &mut Option<Value>, d_pn: &mut Option<Value>| loop {
+/// Step 1, the relations chi = d_max / d_pn and gamma = d_max / l_aaa, until nothing changes
+/// (at most three values can be filled).
+fn propagate(
+    chi: &Option<Value>,
+    gamma: &Option<Value>,
+    d_max: &mut Option<Value>,
+    l_aaa: &mut Option<Value>,
+    d_pn: &mut Option<Value>,
+) {
+    loop {
         let mut changed = false;
         if d_max.is_none() {
-            if let (Some(c), Some(p)) = (&chi, &*d_pn) {
+            if let (Some(c), Some(p)) = (chi, &*d_pn) {
                 *d_max = Some(Value { v: c.v * p.v, src: Source::Derived(format!("chi * d_pn = {} * {}", c.v, p.v)) });
                 changed = true;
-            } else if let (Some(g), Some(l)) = (&gamma, &*l_aaa) {
+            } else if let (Some(g), Some(l)) = (gamma, &*l_aaa) {
                 *d_max =
                     Some(Value { v: g.v * l.v, src: Source::Derived(format!("gamma * l_aaa = {} * {}", g.v, l.v)) });
                 changed = true;
@@ -229,14 +276,14 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
         }
         if let Some(m) = &*d_max {
             if d_pn.is_none() {
-                if let Some(c) = &chi {
+                if let Some(c) = chi {
                     *d_pn =
                         Some(Value { v: m.v / c.v, src: Source::Derived(format!("d_max / chi = {} / {}", m.v, c.v)) });
                     changed = true;
                 }
             }
             if l_aaa.is_none() {
-                if let Some(g) = &gamma {
+                if let Some(g) = gamma {
                     *l_aaa = Some(Value {
                         v: m.v / g.v,
                         src: Source::Derived(format!("d_max / gamma = {} / {}", m.v, g.v)),
@@ -248,54 +295,63 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
         if !changed {
             break;
         }
-    };
-    propagate(&mut d_max, &mut l_aaa, &mut d_pn);
+    }
+}
+
+/// Steps 1 to 4 of `resolve`: the relations, then the defaults of d_pn, d_max and l_aaa in
+/// that order, each followed by the relations again.
+fn fill(req: &DescriptorRequest) -> Filled {
+    let chi = req.chi.map(Value::given);
+    let gamma = req.gamma.map(Value::given);
+    let mut d_max = req.d_max.map(Value::given);
+    let mut l_aaa = req.l_aaa.map(Value::given);
+    let mut d_pn = req.d_pn.map(Value::given);
+    // Step 1.
+    propagate(&chi, &gamma, &mut d_max, &mut l_aaa, &mut d_pn);
     // Step 2.
-    if d_pn.is_none() {
-        d_pn = Some(match req.d_dn {
-            Some(v) => Value {
-                v,
-                src: Source::Default("the distal neck diameter d_dn, as nothing else determines d_pn".into()),
-            },
-            None => {
-                Value { v: DEFAULT_D_PN, src: Source::Default(format!("{DEFAULT_D_PN} mm, as nothing determines it")) }
-            }
-        });
-        propagate(&mut d_max, &mut l_aaa, &mut d_pn);
-    }
-    // Step 3.
-    if d_max.is_none() {
-        let p = d_pn.as_ref().unwrap().v;
-        d_max =
-            Some(Value { v: DEFAULT_CHI * p, src: Source::Default(format!("chi = {DEFAULT_CHI} times d_pn = {p}")) });
-        propagate(&mut d_max, &mut l_aaa, &mut d_pn);
-    }
-    // Step 4.
-    if l_aaa.is_none() {
-        let m = d_max.as_ref().unwrap().v;
-        l_aaa = Some(Value {
-            v: m / DEFAULT_GAMMA,
-            src: Source::Default(format!("d_max / gamma with gamma = {DEFAULT_GAMMA}")),
-        });
-    }
-    let (d_max, l_aaa, d_pn) = (d_max.unwrap(), l_aaa.unwrap(), d_pn.unwrap());
-
-    // Filled values can still be out of range (a product of huge inputs overflows).
-    for (name, v) in [("d_max", &d_max), ("l_aaa", &l_aaa), ("d_pn", &d_pn)] {
-        if !(v.v.is_finite() && v.v > 0.0) {
-            return Err(SweepError::input(
-                name,
-                v.v,
-                format!("must come out as a positive, finite number of millimetres ({})", v.describe(name)),
-            ));
+    let d_pn = match d_pn {
+        Some(p) => p,
+        None => {
+            let p = match req.d_dn {
+                Some(v) => Value {
+                    v,
+                    src: Source::Default("the distal neck diameter d_dn, as nothing else determines d_pn".into()),
+                },
+                None => {
+                    Value { v: DEFAULT_D_PN, src: Source::Default(format!("{DEFAULT_D_PN} mm, as nothing determines it")) }
+                }
+            };
+            let mut d_pn = Some(p);
+            propagate(&chi, &gamma, &mut d_max, &mut l_aaa, &mut d_pn);
+            d_pn.expect("propagate never clears a value")
         }
-    }
+    };
+    // Step 3. (d_pn is known now, so the relations can only fill l_aaa.)
+    let d_max = match d_max {
+        Some(m) => m,
+        None => {
+            let p = d_pn.v;
+            let m = Value { v: DEFAULT_CHI * p, src: Source::Default(format!("chi = {DEFAULT_CHI} times d_pn = {p}")) };
+            let mut d_max = Some(m);
+            let mut d_pn = Some(d_pn.clone());
+            propagate(&chi, &gamma, &mut d_max, &mut l_aaa, &mut d_pn);
+            d_max.expect("propagate never clears a value")
+        }
+    };
+    // Step 4.
+    let l_aaa = l_aaa.unwrap_or_else(|| Value {
+        v: d_max.v / DEFAULT_GAMMA,
+        src: Source::Default(format!("d_max / gamma with gamma = {DEFAULT_GAMMA}")),
+    });
+    Filled { d_max, l_aaa, d_pn, chi, gamma }
+}
 
-    // Consistency of over-determined relations. A filled value satisfies its own relation by
-    // construction (to round-off), so only independent information can fail here.
+/// Consistency of over-determined relations. A filled value satisfies its own relation by
+/// construction (to round-off), so only independent information can fail here.
+fn check_consistent(f: &Filled) -> Result<(), SweepError> {
     let agree = |a: f64, b: f64| (a - b).abs() <= CONSISTENCY_RTOL * a.abs().max(b.abs());
     for (ratio_name, ratio, num, den, den_name) in
-        [("chi", &chi, &d_max, &d_pn, "d_pn"), ("gamma", &gamma, &d_max, &l_aaa, "l_aaa")]
+        [("chi", &f.chi, &f.d_max, &f.d_pn, "d_pn"), ("gamma", &f.gamma, &f.d_max, &f.l_aaa, "l_aaa")]
     {
         if let Some(c) = ratio {
             let got = num.v / den.v;
@@ -313,13 +369,11 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
             }
         }
     }
-    let d_dn = match req.d_dn {
-        Some(v) => Value::given(v),
-        None => Value { v: d_pn.v, src: Source::Default("d_pn (equal necks)".into()) },
-    };
-    let r = Resolved { d_max: d_max.v, l_aaa: l_aaa.v, d_pn: d_pn.v, d_dn: d_dn.v, beta: req.beta.unwrap_or(1.0) };
+    Ok(())
+}
 
-    // A sac: wider than both necks by more than the onset, or it has no measurable L_AAA.
+/// A sac: wider than both necks by more than the onset, or it has no measurable L_AAA.
+fn check_sac(r: &Resolved, d_max: &Value, d_pn: &Value, d_dn: &Value) -> Result<(), SweepError> {
     let neck = r.d_pn.max(r.d_dn);
     // (All values are finite and positive here.)
     if r.d_max <= neck * (1.0 + DILATION_ONSET) {
@@ -337,9 +391,12 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
             ),
         ));
     }
+    Ok(())
+}
 
-    // The lumen must keep a positive radius at every station (the thrombus is full at the sac
-    // station and half at the shoulder stations, the wall everywhere).
+/// The lumen must keep a positive radius at every station (the thrombus is full at the sac
+/// station and half at the shoulder stations, the wall everywhere).
+fn check_lumen(req: &DescriptorRequest, r: &Resolved) -> Result<(), SweepError> {
     let wall = req.wall_thickness_intima + req.wall_thickness_media + req.wall_thickness_adventitia;
     let ilt = req.wall_thickness_ilt;
     for (name, outer, t_ilt) in [
@@ -370,12 +427,7 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
             ));
         }
     }
-
-    let need = min_length(&r);
-    if req.length < need {
-        return Err(length_error(req.length, &r, continuous_span_factor(&r) * r.l_aaa, need));
-    }
-    Ok(r)
+    Ok(())
 }
 
 /// The shortest model `length` that holds the resolved sac: the span between the two neck

@@ -501,17 +501,93 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(u
 }
 
 /// Samples the loft and assembles the region surfaces of `stack`.
+///
+/// The steps, each a function below: (1) the grid's size and its rings, one at every station;
+/// (2) the rings' frames, with the fold check on finer samples; (3) every selected boundary's
+/// radius on the grid, checked for a positive lumen and for pinches; (4) vertex ids, merged
+/// where a layer is absent, and positions; (5) the exact loft's region volumes; (6) each
+/// region's tube triangles and end caps; (7) the proof that regions whose layer ends part of
+/// the way round are closed.
 pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tolerances) -> Result<Model, SweepError> {
-    // Checks the resolution and the stack, and refuses a grid too large to allocate.
+    // 1. Checks the resolution and the stack, and refuses a grid too large to allocate.
     let (n, steps, table) = grid_size(loft, stack, res)?;
     let tags: Vec<FaceTag> = (0..stack.boundaries.len()).map(|b| stack.boundary_tag(b)).collect::<Result<_, _>>()?;
     let station_s: Vec<f64> = loft.stations.iter().map(|s| s.s).collect();
     let rings = ring_positions(&station_s, &steps);
-    let nb = stack.boundaries.len();
-    let nr = rings.len();
+    // 2.
+    let frames = ring_frames(loft, stack, &table, &rings, tol)?;
+    // 3.
+    let radii = sample_radii(loft, stack, &table, &rings, n);
+    let cos_sin = rays(n);
+    let ring_centers: Vec<DVec2> = rings.iter().map(|&s| loft.center(s)).collect();
+    let (vids, positions) = {
+        let grid = Grid::new(stack, res, tol, n, &rings, &radii);
+        grid.check_lumen(tol)?;
+        grid.check_pinches(stack)?;
+        // 4.
+        let (vids, owner) = grid.vertex_ids();
+        let positions = grid.place(&owner, &frames, &ring_centers, &cos_sin);
+        (vids, positions)
+    };
+    // 5. On a straight centerline the integrand is a polynomial of degree at most 9 between
+    // stations (squares and cubes of cubic interpolants), which five-point Gauss-Legendre
+    // integrates exactly per station interval; a bend's sweep rate is not polynomial, so there
+    // the quadrature follows the rings, as it does where the C2 option clamps a thickness.
+    let volumes = if loft.centerline.is_straight() && loft.interp == crate::interp::Interp::Pchip {
+        loft_region_volumes(loft, stack, &table, &station_s)?
+    } else {
+        loft_region_volumes(loft, stack, &table, &rings)?
+    };
+    let mut model = Model {
+        positions,
+        rings,
+        frames,
+        segments: n,
+        ring_centers,
+        stack: stack.clone(),
+        regions: Vec::new(),
+        table,
+        radii,
+        vids,
+    };
+    // 6. The caps' interior points are numbered after the grid's vertices, in region order.
+    let mut cap_points: Vec<DVec3> = Vec::new();
+    let mut regions: Vec<RegionSurface> = Vec::new();
+    for (ri, &region) in stack.regions.iter().enumerate() {
+        let (mut triangles, mut face_ids) = tube_triangles(&model, loft, &tags, ri);
+        end_caps(&model, ri, &cos_sin, &mut cap_points, &mut triangles, &mut face_ids)?;
+        regions.push(RegionSurface { region, triangles, face_ids, loft_volume: volumes[ri] });
+    }
+    model.positions.extend(cap_points);
+    // Regions whose layer has zero thickness everywhere (a layer switched off) have no
+    // surface; they are left out rather than written as empty files.
+    regions.retain(|r| !r.triangles.is_empty());
+    model.regions = regions;
+    // 7.
+    check_where_layers_end(&model)?;
+    Ok(model)
+}
 
-    // Frames on a 4x refined list: the refined samples serve the fold check, which must see
-    // the curvature between rings too; every 4th is a ring frame.
+/// The grid's rays, (cos, sin) of 2 pi j / n.
+fn rays(n: usize) -> Vec<DVec2> {
+    (0..n)
+        .map(|j| {
+            let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+            DVec2::new(a.cos(), a.sin())
+        })
+        .collect()
+}
+
+/// Step 2: the frames at the rings, after the fold check. The frames are computed on a 4x
+/// refined list: the refined samples serve the fold check, which must see the curvature
+/// between rings too, and every 4th is a ring frame.
+fn ring_frames(
+    loft: &Loft,
+    stack: &LayerStack,
+    table: &AngleTable,
+    rings: &[f64],
+    tol: &Tolerances,
+) -> Result<Vec<Frame>, SweepError> {
     const SUB: usize = 4;
     let mut fine = Vec::with_capacity(rings.len() * SUB);
     for w in rings.windows(2) {
@@ -519,27 +595,27 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
             fine.push(w[0] + (w[1] - w[0]) * i as f64 / SUB as f64);
         }
     }
-    fine.push(*rings.last().unwrap());
-    let fine_frames = loft
-        .centerline
-        .frames(&fine, loft.frame_mode)
-        .map_err(SweepError::Frames)?;
-    check_fold(loft, stack, &table, &fine, &fine_frames, tol)?;
+    fine.push(rings[rings.len() - 1]);
+    let fine_frames = loft.centerline.frames(&fine, loft.frame_mode).map_err(SweepError::Frames)?;
+    check_fold(loft, stack, table, &fine, &fine_frames, tol)?;
     if loft.frame_mode == FrameMode::RotationMinimising {
         // The samples above can straddle a curvature peak; check the peak of every ring
         // interval too, where the centerline itself says it is.
         let peaks: Vec<f64> = rings.windows(2).map(|w| loft.centerline.max_curvature(w[0], w[1]).0).collect();
-        let peak_frames = loft
-            .centerline
-            .frames(&peaks, loft.frame_mode)
-            .map_err(SweepError::Frames)?;
-        check_fold(loft, stack, &table, &peaks, &peak_frames, tol)?;
+        let peak_frames = loft.centerline.frames(&peaks, loft.frame_mode).map_err(SweepError::Frames)?;
+        check_fold(loft, stack, table, &peaks, &peak_frames, tol)?;
     }
     let frames: Vec<Frame> = fine_frames.iter().step_by(SUB).cloned().collect();
     debug_assert_eq!(frames.len(), rings.len());
+    Ok(frames)
+}
 
-    // Radii on the grid, (ring, boundary, angle); a round loft evaluates one angle per ring.
-    let at = |k: usize, b: usize, j: usize| (k * nb + b) * n + j % n;
+/// Step 3: the radius of every selected boundary at every grid vertex, at
+/// `(k * nb + b) * n + j` (`Model`'s layout). Rings are independent and evaluated in parallel,
+/// then copied in ring order; a round loft evaluates one angle per ring.
+fn sample_radii(loft: &Loft, stack: &LayerStack, table: &AngleTable, rings: &[f64], n: usize) -> Vec<f64> {
+    let nb = stack.boundaries.len();
+    let nr = rings.len();
     let mut radii = vec![0.0; nr * nb * n];
     let per_ring: Vec<Vec<f64>> = (0..nr)
         .into_par_iter()
@@ -566,104 +642,146 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     for (k, ring) in per_ring.into_iter().enumerate() {
         radii[k * nb * n..(k + 1) * nb * n].copy_from_slice(&ring);
     }
-    let radius = |k: usize, b: usize, j: usize| radii[at(k, b, j)];
-    let ring_centers: Vec<DVec2> = rings.iter().map(|&s| loft.center(s)).collect();
-    for k in 0..nr {
-        for j in 0..n {
-            if !(radius(k, 0, j) > tol.zero_thickness) {
-                return Err(SweepError::NonPositiveLumen { radius: radius(k, 0, j), s: rings[k], angle_deg: angle_deg(j, n) });
-            }
-        }
-    }
-    let limit: Vec<f64> =
-        (0..nb)
-            .map(|b| {
-                if stack.regions[b] == Region::Ilt {
-                    tol.zero_thickness.max(res.ilt_cutoff)
-                } else {
-                    tol.zero_thickness
-                }
-            })
+    radii
+}
+
+/// The sampled radii (laid out as `Model`'s) with the thickness at or below which each layer
+/// counts as absent at a grid vertex: the zero-thickness tolerance, or the ILT cut-off for the
+/// thrombus.
+struct Grid<'a> {
+    n: usize,
+    nb: usize,
+    rings: &'a [f64],
+    radii: &'a [f64],
+    limit: Vec<f64>,
+}
+
+impl<'a> Grid<'a> {
+    fn new(stack: &LayerStack, res: &Resolution, tol: &Tolerances, n: usize, rings: &'a [f64], radii: &'a [f64]) -> Self {
+        let limit = stack
+            .regions
+            .iter()
+            .map(|&r| if r == Region::Ilt { tol.zero_thickness.max(res.ilt_cutoff) } else { tol.zero_thickness })
             .collect();
-    let zero = |k: usize, b: usize, j: usize| radius(k, b, j) - radius(k, b - 1, j) <= limit[b];
-    // A layer that is absent at one grid vertex but present on both sides of it, along the
-    // vessel or around it, would pinch its surface into a non-manifold ring or seam; refuse
-    // rather than write an invalid solid.
-    for b in 1..nb {
-        for k in 0..nr {
-            for j in 0..n {
-                if !zero(k, b, j) {
-                    continue;
-                }
-                let along = k > 0 && k + 1 < nr && !zero(k - 1, b, j) && !zero(k + 1, b, j);
-                let around = n > 2 && !zero(k, b, (j + n - 1) % n) && !zero(k, b, (j + 1) % n);
-                if along || around {
-                    return Err(SweepError::Pinch { layer: stack.regions[b], s: rings[k], angle_deg: angle_deg(j, n), along });
+        Grid { n, nb: stack.boundaries.len(), rings, radii, limit }
+    }
+
+    fn radius(&self, k: usize, b: usize, j: usize) -> f64 {
+        self.radii[(k * self.nb + b) * self.n + j % self.n]
+    }
+
+    /// Whether layer b (between boundaries b - 1 and b) is absent at ring k, angle j.
+    fn zero(&self, k: usize, b: usize, j: usize) -> bool {
+        self.radius(k, b, j) - self.radius(k, b - 1, j) <= self.limit[b]
+    }
+
+    /// The lumen must keep a positive radius on every ray.
+    fn check_lumen(&self, tol: &Tolerances) -> Result<(), SweepError> {
+        for k in 0..self.rings.len() {
+            for j in 0..self.n {
+                if !(self.radius(k, 0, j) > tol.zero_thickness) {
+                    return Err(SweepError::NonPositiveLumen {
+                        radius: self.radius(k, 0, j),
+                        s: self.rings[k],
+                        angle_deg: angle_deg(j, self.n),
+                    });
                 }
             }
         }
+        Ok(())
     }
 
-    // Vertex ids. A boundary that coincides with the one inside it at a grid vertex reuses
-    // that vertex, which keeps the position of the innermost boundary sharing it: a thrombus
-    // under the cut-off leaves the lumen (the CFD domain) exact and moves the wall's inner
-    // surface in by at most the cut-off. (Moving the lumen out instead puts a step into the
-    // lumen wall, whose tets then lose about 8 degrees of minimum dihedral angle; the wall's
-    // tets, a layer thicker than the step, absorb it with no loss.)
-    let mut vids = vec![0u32; nr * nb * n];
-    let mut next = 0u32;
-    let mut owner: Vec<(u32, u32, u32)> = Vec::new();
-    for k in 0..nr {
-        for b in 0..nb {
-            for j in 0..n {
-                vids[at(k, b, j)] = if b > 0 && zero(k, b, j) {
-                    vids[at(k, b - 1, j)]
-                } else {
-                    owner.push((k as u32, b as u32, j as u32));
-                    next += 1;
-                    next - 1
-                };
+    /// A layer that is absent at one grid vertex but present on both sides of it, along the
+    /// vessel or around it, would pinch its surface into a non-manifold ring or seam; refuse
+    /// rather than write an invalid solid.
+    fn check_pinches(&self, stack: &LayerStack) -> Result<(), SweepError> {
+        let (n, nr) = (self.n, self.rings.len());
+        for b in 1..self.nb {
+            for k in 0..nr {
+                for j in 0..n {
+                    if !self.zero(k, b, j) {
+                        continue;
+                    }
+                    let along = k > 0 && k + 1 < nr && !self.zero(k - 1, b, j) && !self.zero(k + 1, b, j);
+                    let around = n > 2 && !self.zero(k, b, (j + n - 1) % n) && !self.zero(k, b, (j + 1) % n);
+                    if along || around {
+                        return Err(SweepError::Pinch {
+                            layer: stack.regions[b],
+                            s: self.rings[k],
+                            angle_deg: angle_deg(j, n),
+                            along,
+                        });
+                    }
+                }
             }
         }
+        Ok(())
     }
-    let vid = |k: usize, b: usize, j: usize| vids[at(k, b, j)];
-    let cos_sin: Vec<DVec2> = (0..n)
-        .map(|j| {
-            let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
-            DVec2::new(a.cos(), a.sin())
-        })
-        .collect();
-    // Where a vertex lies in its section plane: on the ray of its angle, at the radius of the
-    // boundary that owns it (the innermost of those that share it).
-    let plane_point = |k: usize, b: usize, j: usize| {
-        let (_, owner_b, _) = owner[vid(k, b, j) as usize];
-        ring_centers[k] + radius(k, owner_b as usize, j) * cos_sin[j % n]
-    };
-    // Each vertex is independent: place them in parallel, in id order, so the result is the
-    // same on any number of threads.
-    let mut positions: Vec<DVec3> = owner
-        .par_iter()
-        .map(|&(k, b, j)| {
-            let (k, b, j) = (k as usize, b as usize, j as usize);
-            Loft::to_space(&frames[k], ring_centers[k] + radius(k, b, j) * cos_sin[j])
-        })
-        .collect();
 
-    // The two triangles of tube quad (k, j) as grid corners (ring, angle). The diagonal runs
-    // from the lower angle index at ring k to the higher at ring k + 1: (k, j)-(k + 1, j + 1),
-    // except across the seam (j = n - 1 to 0) where index 0 is the lower. One rule, by vertex
-    // index, for every quad of every layer: a volume mesher that splits prisms by the same rule
-    // gets exactly these faces, and a rule by a total order can never make the cyclic diagonals
-    // that stop a prism from splitting into three tetrahedra. Outward orientation.
-    let quad_tris = |k: usize, j: usize| -> [[(usize, usize); 3]; 2] {
-        let (a, bb, c, d) = ((k, j), (k, j + 1), (k + 1, j + 1), (k + 1, j));
-        if j + 1 == n {
-            [[a, bb, d], [bb, c, d]]
-        } else {
-            [[a, bb, c], [a, c, d]]
+    /// Step 4: vertex ids in `Model`'s layout, and the (ring, boundary, angle) of each id's
+    /// owner. A boundary that coincides with the one inside it at a grid vertex reuses that
+    /// vertex, which keeps the position of the innermost boundary sharing it: a thrombus under
+    /// the cut-off leaves the lumen (the CFD domain) exact and moves the wall's inner surface
+    /// in by at most the cut-off. (Moving the lumen out instead puts a step into the lumen
+    /// wall, whose tets then lose about 8 degrees of minimum dihedral angle; the wall's tets, a
+    /// layer thicker than the step, absorb it with no loss.)
+    fn vertex_ids(&self) -> (Vec<u32>, Vec<(u32, u32, u32)>) {
+        let (n, nb) = (self.n, self.nb);
+        let at = |k: usize, b: usize, j: usize| (k * nb + b) * n + j;
+        let mut vids = vec![0u32; self.rings.len() * nb * n];
+        let mut next = 0u32;
+        let mut owner: Vec<(u32, u32, u32)> = Vec::new();
+        for k in 0..self.rings.len() {
+            for b in 0..nb {
+                for j in 0..n {
+                    vids[at(k, b, j)] = if b > 0 && self.zero(k, b, j) {
+                        vids[at(k, b - 1, j)]
+                    } else {
+                        owner.push((k as u32, b as u32, j as u32));
+                        next += 1;
+                        next - 1
+                    };
+                }
+            }
         }
-    };
-    let tri_ids = |b: usize, t: &[(usize, usize); 3]| t.map(|(k, j)| vid(k, b, j));
+        (vids, owner)
+    }
+
+    /// Step 4: each vertex on the ray of its angle at its owner's radius, mapped to space.
+    /// Vertices are independent: placed in parallel, in id order, so the result is the same on
+    /// any number of threads.
+    fn place(&self, owner: &[(u32, u32, u32)], frames: &[Frame], centers: &[DVec2], cos_sin: &[DVec2]) -> Vec<DVec3> {
+        owner
+            .par_iter()
+            .map(|&(k, b, j)| {
+                let (k, b, j) = (k as usize, b as usize, j as usize);
+                Loft::to_space(&frames[k], centers[k] + self.radius(k, b, j) * cos_sin[j])
+            })
+            .collect()
+    }
+}
+
+/// The two triangles of tube quad (k, j) as grid corners (ring, angle). The diagonal runs
+/// from the lower angle index at ring k to the higher at ring k + 1: (k, j)-(k + 1, j + 1),
+/// except across the seam (j = n - 1 to 0) where index 0 is the lower. One rule, by vertex
+/// index, for every quad of every layer: a volume mesher that splits prisms by the same rule
+/// gets exactly these faces, and a rule by a total order can never make the cyclic diagonals
+/// that stop a prism from splitting into three tetrahedra. Outward orientation.
+fn quad_tris(k: usize, j: usize, n: usize) -> [[(usize, usize); 3]; 2] {
+    let (a, bb, c, d) = ((k, j), (k, j + 1), (k + 1, j + 1), (k + 1, j));
+    if j + 1 == n {
+        [[a, bb, d], [bb, c, d]]
+    } else {
+        [[a, bb, c], [a, c, d]]
+    }
+}
+
+/// Step 6: the tube triangles of region `ri` (the stack's index), with their face tags: its
+/// outer boundary's, and for a layer its inner boundary's too, reversed, except where the
+/// layer is absent (inner and outer triangle coincide).
+fn tube_triangles(model: &Model, loft: &Loft, tags: &[FaceTag], ri: usize) -> (Vec<[u32; 3]>, Vec<u32>) {
+    let n = model.segments;
+    let tri_ids = |b: usize, t: &[(usize, usize); 3]| t.map(|(k, j)| model.vid(k, b, j));
     // Tag of boundary b's triangle t: the innermost boundary whose vertices coincide with b's
     // at all three corners, because coincident triangles are one surface and carry one tag.
     let tri_tag = |b: usize, t: &[(usize, usize); 3], k: usize| {
@@ -672,113 +790,112 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
         while lo > 0 && tri_ids(lo - 1, t) == ids {
             lo -= 1;
         }
-        extension_tag(loft, tags[lo], rings[k], rings[k + 1]).id()
+        extension_tag(loft, tags[lo], model.rings[k], model.rings[k + 1]).id()
     };
-
-    let mut regions: Vec<RegionSurface> = Vec::new();
-    let last = nr - 1;
-    let mut new_points: Vec<DVec3> = Vec::new();
-    // On a straight centerline the integrand is a polynomial of degree at most 9 between
-    // stations (squares and cubes of cubic interpolants), which five-point Gauss-Legendre
-    // integrates exactly per station interval; a bend's sweep rate is not polynomial, so there
-    // the quadrature follows the rings, as it does where the C2 option clamps a thickness.
-    let volumes = if loft.centerline.is_straight() && loft.interp == crate::interp::Interp::Pchip {
-        loft_region_volumes(loft, stack, &table, &station_s)?
-    } else {
-        loft_region_volumes(loft, stack, &table, &rings)?
-    };
-    // Regions whose layer is absent on some rays of a ring but not all (checked below).
-    let mut partial = vec![false; nb];
-    for (ri, &region) in stack.regions.iter().enumerate() {
-        let mut tris = Vec::new();
-        let mut ids = Vec::new();
-        let (lo, hi) = if ri == 0 { (None, 0) } else { (Some(ri - 1), ri) };
-        for k in 0..last {
-            for j in 0..n {
-                for t in quad_tris(k, j) {
-                    let outer = tri_ids(hi, &t);
-                    if let Some(lo) = lo {
-                        let inner = tri_ids(lo, &t);
-                        // Coincident inner and outer triangles: the layer is absent here.
-                        if inner == outer {
-                            continue;
-                        }
-                        tris.push([inner[0], inner[2], inner[1]]);
-                        ids.push(tri_tag(lo, &t, k));
+    let mut tris = Vec::new();
+    let mut ids = Vec::new();
+    let (lo, hi) = if ri == 0 { (None, 0) } else { (Some(ri - 1), ri) };
+    for k in 0..model.rings.len() - 1 {
+        for j in 0..n {
+            for t in quad_tris(k, j, n) {
+                let outer = tri_ids(hi, &t);
+                if let Some(lo) = lo {
+                    let inner = tri_ids(lo, &t);
+                    // Coincident inner and outer triangles: the layer is absent here.
+                    if inner == outer {
+                        continue;
                     }
-                    tris.push(outer);
-                    ids.push(tri_tag(hi, &t, k));
+                    tris.push([inner[0], inner[2], inner[1]]);
+                    ids.push(tri_tag(lo, &t, k));
                 }
+                tris.push(outer);
+                ids.push(tri_tag(hi, &t, k));
             }
         }
-        for (end, tag) in [(0usize, FaceTag::Inlet(region)), (last, FaceTag::Outlet(region))] {
-            if lo.is_some() && (0..n).all(|j| zero(end, hi, j)) {
-                continue;
-            }
-            let outer_ring: Vec<u32> = (0..n).map(|j| vid(end, hi, j)).collect();
-            let inner_ring: Option<Vec<u32>> = lo.map(|lo| (0..n).map(|j| vid(end, lo, j)).collect());
-            let outer_pts: Vec<DVec2> = (0..n).map(|j| plane_point(end, hi, j)).collect();
-            let inner_pts: Option<Vec<DVec2>> = lo.map(|lo| (0..n).map(|j| plane_point(end, lo, j)).collect());
-            let first_new = next + new_points.len() as u32;
-            let cap = triangulate_cap(
-                &CapInput {
-                    center: ring_centers[end],
-                    outer: (&outer_pts, &outer_ring),
-                    inner: inner_pts.as_deref().zip(inner_ring.as_deref()),
-                },
-                first_new,
-            )
-            .map_err(|source| SweepError::Cap { region, outlet: end != 0, source })?;
-            new_points.extend(cap.new_points.iter().map(|p| Loft::to_space(&frames[end], *p)));
-            // Plane triangles are counter-clockwise about the frame's tangent; the inlet faces
-            // backwards (outward is -tangent), the outlet forwards.
-            for t in cap.triangles {
-                tris.push(if end == 0 { [t[0], t[2], t[1]] } else { t });
-                ids.push(tag.id());
-            }
-        }
-        if ri > 0 {
-            partial[ri] = (0..nr).any(|k| {
-                let z = (0..n).filter(|&j| zero(k, hi, j)).count();
-                z > 0 && z < n
-            });
-        }
-        regions.push(RegionSurface { region, triangles: tris, face_ids: ids, loft_volume: volumes[ri] });
     }
-    positions.extend(new_points);
-    let partial: Vec<Region> = stack.regions.iter().zip(&partial).filter(|(_, &p)| p).map(|(r, _)| *r).collect();
-    // Regions whose layer has zero thickness everywhere (a layer switched off) have no
-    // surface; they are left out rather than written as empty files.
-    regions.retain(|r| !r.triangles.is_empty());
+    (tris, ids)
+}
 
-    let model = Model {
-        positions,
-        rings,
-        frames,
-        segments: n,
-        ring_centers,
-        stack: stack.clone(),
-        regions,
-        table,
-        radii,
-        vids,
+/// Step 6: the inlet and outlet caps of region `ri`, appended to its triangles (a disk for the
+/// lumen, an annulus, or a crescent where the rings share vertices; none where the layer is
+/// absent all round). Their interior points go to `cap_points`, numbered after the model's
+/// vertices and the points already there.
+fn end_caps(
+    model: &Model,
+    ri: usize,
+    cos_sin: &[DVec2],
+    cap_points: &mut Vec<DVec3>,
+    tris: &mut Vec<[u32; 3]>,
+    ids: &mut Vec<u32>,
+) -> Result<(), SweepError> {
+    let n = model.segments;
+    let region = model.stack.regions[ri];
+    let (lo, hi) = if ri == 0 { (None, 0) } else { (Some(ri - 1), ri) };
+    // Where a vertex lies in its section plane: on the ray of its angle, at the radius of the
+    // boundary that owns it (the innermost of those that share it).
+    let plane_point = |k: usize, b: usize, j: usize| {
+        let mut owner = b;
+        while model.merged(k, owner, j) {
+            owner -= 1;
+        }
+        model.ring_centers[k] + model.radius(k, owner, j) * cos_sin[j % n]
     };
-    // A layer that ends part of the way round (an eccentric thrombus) has a boundary that the
-    // grid draws vertex by vertex; the local checks above keep it manifold for the patterns a
-    // smooth thickness makes, and this check proves it for the one at hand. Away from merged
-    // vertices a region's surface is two parallel grids joined by caps, closed by construction,
-    // so only the triangles at merged vertices need checking (all of every region's in debug
-    // builds, as a test of that claim).
-    let n_pool = model.positions.len();
-    for i in 0..model.regions.len() {
-        let region = model.regions[i].region;
+    let last = model.rings.len() - 1;
+    for (end, tag) in [(0usize, FaceTag::Inlet(region)), (last, FaceTag::Outlet(region))] {
+        if lo.is_some() && (0..n).all(|j| model.merged(end, hi, j)) {
+            continue;
+        }
+        let outer_ring: Vec<u32> = (0..n).map(|j| model.vid(end, hi, j)).collect();
+        let inner_ring: Option<Vec<u32>> = lo.map(|lo| (0..n).map(|j| model.vid(end, lo, j)).collect());
+        let outer_pts: Vec<DVec2> = (0..n).map(|j| plane_point(end, hi, j)).collect();
+        let inner_pts: Option<Vec<DVec2>> = lo.map(|lo| (0..n).map(|j| plane_point(end, lo, j)).collect());
+        let first_new = (model.positions.len() + cap_points.len()) as u32;
+        let cap = triangulate_cap(
+            &CapInput {
+                center: model.ring_centers[end],
+                outer: (&outer_pts, &outer_ring),
+                inner: inner_pts.as_deref().zip(inner_ring.as_deref()),
+            },
+            first_new,
+        )
+        .map_err(|source| SweepError::Cap { region, outlet: end != 0, source })?;
+        cap_points.extend(cap.new_points.iter().map(|p| Loft::to_space(&model.frames[end], *p)));
+        // Plane triangles are counter-clockwise about the frame's tangent; the inlet faces
+        // backwards (outward is -tangent), the outlet forwards.
+        for t in cap.triangles {
+            tris.push(if end == 0 { [t[0], t[2], t[1]] } else { t });
+            ids.push(tag.id());
+        }
+    }
+    Ok(())
+}
+
+/// Step 7. A layer that ends part of the way round (an eccentric thrombus) has a boundary that
+/// the grid draws vertex by vertex; the pinch check keeps it manifold for the patterns a smooth
+/// thickness makes, and this check proves it for the one at hand. Away from merged vertices a
+/// region's surface is two parallel grids joined by caps, closed by construction, so only the
+/// triangles at merged vertices need checking (all of every region's in debug builds, as a
+/// test of that claim).
+fn check_where_layers_end(model: &Model) -> Result<(), SweepError> {
+    let (n, nr) = (model.segments, model.rings.len());
+    let stack = &model.stack;
+    // A layer absent on some rays of a ring but not on all of them.
+    let partial = |ri: usize| {
+        ri > 0
+            && (0..nr).any(|k| {
+                let z = (0..n).filter(|&j| model.merged(k, ri, j)).count();
+                z > 0 && z < n
+            })
+    };
+    for (i, surface) in model.regions.iter().enumerate() {
+        let region = surface.region;
         let fail = |detail: String| SweepError::RaggedLayer { region, detail };
         if cfg!(debug_assertions) {
             let (mesh, _) = model.region_mesh(i);
             aneumesh_core::check_closed_oriented(&mesh).map_err(|e| fail(e.to_string()))?;
         }
-        if let Some(ri) = stack.regions.iter().position(|r| *r == region).filter(|_| partial.contains(&region)) {
-            let mut merged = vec![false; n_pool];
+        if let Some(ri) = stack.regions.iter().position(|r| *r == region).filter(|&ri| partial(ri)) {
+            let mut merged = vec![false; model.positions.len()];
             for k in 0..nr {
                 for j in 0..n {
                     if model.merged(k, ri, j) {
@@ -786,10 +903,10 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
                     }
                 }
             }
-            check_around(&model.regions[i].triangles, &merged).map_err(fail)?;
+            check_around(&surface.triangles, &merged).map_err(fail)?;
         }
     }
-    Ok(model)
+    Ok(())
 }
 
 /// Closed, consistently oriented and vertex-manifold at the flagged vertices: every edge with a

@@ -224,14 +224,50 @@ fn check_size(opts: &VolumeOptions, model: &Model, nrow: usize, ilt_count: usize
 }
 
 /// Meshes the whole model (every region of its stack) into one conforming volume mesh.
+///
+/// The steps of the module docs, each a function below: the template's rows and its
+/// triangulation (1), the nodes ring by ring (2), the elements (3 to 5), the tagged faces, and
+/// the quadratic nodes (6).
 pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<VolumeMesh, MeshError> {
     validate(opts, model)?;
+    // 1.
+    let (rows, ilt_count) = template_rows(opts, model)?;
+    check_size(opts, model, rows.len(), ilt_count)?;
+    let template = Template::new(model, rows)?;
+    // 2.
+    let (nodes, positions) = place_nodes(model, opts, &template, ilt_count);
+    // 3-5.
+    let mut mesh = VolumeMesh { nodes: positions, cells: Vec::new(), faces: Vec::new() };
+    let bad = match opts.element {
+        Element::Tet4 | Element::Tet10 => tet_cells(&mut mesh, &template, &nodes, model.rings.len()),
+        Element::Hex8 => hex_cells(&mut mesh, &template, &nodes, model.rings.len())?,
+    };
+    if bad > 0 {
+        return Err(MeshError::Inverted { count: bad });
+    }
+    // Tagged faces: tube surfaces of every boundary (interfaces included), then caps.
+    let mut tri_faces = FaceBlock { kind: FaceKind::Tri3, conn: Vec::new(), face_id: Vec::new() };
+    let mut quad_faces = FaceBlock { kind: FaceKind::Quad4, conn: Vec::new(), face_id: Vec::new() };
+    tube_faces(loft, model, opts.element, &template, &nodes, &mut tri_faces, &mut quad_faces)?;
+    cap_faces(model.rings.len(), opts.element, &template, &nodes, &mut tri_faces, &mut quad_faces);
+    for b in [tri_faces, quad_faces] {
+        if !b.face_id.is_empty() {
+            mesh.faces.push(b);
+        }
+    }
+    // 6.
+    if opts.element == Element::Tet10 {
+        make_quadratic(&mut mesh, &nodes.info, loft, model)?;
+    }
+    Ok(mesh)
+}
+
+/// Step 1: the template's rows from the core outwards (boundary-layer rows, then each layer's
+/// sublayer rows and its outer boundary), and the thrombus's sublayer count (1 without one).
+fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize), MeshError> {
     let n = model.segments;
-    let nb = model.stack.boundaries.len();
     let nr = model.rings.len();
     let regions = &model.stack.regions;
-
-    // 1. Template rows, from the core outwards.
     let mut rows: Vec<Row> = Vec::new();
     if let Some(bl) = opts.boundary_layer {
         let heights: Vec<f64> = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).collect();
@@ -243,11 +279,12 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     }
     rows.push(Row::Boundary(0));
     let mut ilt_count = 1;
-    for b in 1..nb {
+    for b in 1..model.stack.boundaries.len() {
         let m = if regions[b] == Region::Ilt {
             ilt_count = match opts.ilt_layers {
                 Some(m) => m,
                 None => {
+                    // Graded with the largest thickness: one element per edge length, at least 2.
                     let t_max = (0..nr)
                         .flat_map(|k| (0..n).map(move |j| (k, j)))
                         .map(|(k, j)| model.radius(k, b, j) - model.radius(k, b - 1, j))
@@ -274,86 +311,146 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         }
         rows.push(Row::Boundary(b));
     }
-    let nrow = rows.len();
-    check_size(opts, model, nrow, ilt_count)?;
-    let cos_sin: Vec<DVec2> = (0..n)
-        .map(|j| {
-            let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
-            DVec2::new(a.cos(), a.sin())
-        })
-        .collect();
-    // Template vertices are numbered angle-major (j * rows + r). Rows merge only with their
-    // radial neighbour at the same angle, so in every template triangle the two vertices that
-    // can merge are neighbours in the index order; then the prism split below, after dropping
-    // the tets that repeat a node, still covers the collapsed prism exactly. (Row-major numbering
-    // breaks this at the angular seam and leaves flat tets there.)
-    let tv = |r: usize, j: usize| ((j % n) * nrow + r) as u32;
-    let core_pts: Vec<DVec2> = cos_sin.clone();
-    let core_ids: Vec<u32> = (0..n).map(|j| tv(0, j)).collect();
-    let core = triangulate_cap(
-        &CapInput { center: DVec2::ZERO, outer: (&core_pts, &core_ids), inner: None },
-        (nrow * n) as u32,
-    )
-    .map_err(MeshError::Core)?;
-    let ntemplate = nrow * n + core.new_points.len();
-    // Template triangles (and quads for Hex8), with their region; core triangles refer to row 0.
-    let mut tri: Vec<([u32; 3], Region)> = Vec::new();
-    let mut quads: Vec<([u32; 4], Region)> = Vec::new();
-    for t in &core.triangles {
-        // The cap's ring ids are row 0's vertices; its new points follow the rows.
-        tri.push(([t[0], t[1], t[2]], Region::Lumen));
-    }
-    for r in 0..nrow - 1 {
-        let region = row_region(&rows, r, regions);
-        for j in 0..n {
-            let q = [tv(r, j), tv(r, j + 1), tv(r + 1, j + 1), tv(r + 1, j)];
-            quads.push((q, region));
-            tri.push(([q[0], q[1], q[2]], region));
-            tri.push(([q[0], q[2], q[3]], region));
-        }
-    }
-    // Orient every template polygon counter-clockwise about the tangent, measured on a
-    // reference cross-section with distinct rows (radius 1 + row) so no area is zero.
-    let ref_pos = |t: u32| -> DVec2 {
-        let t = t as usize;
-        if t < nrow * n {
-            (2.0 + (t % nrow) as f64) * cos_sin[t / nrow]
-        } else {
-            2.0 * core.new_points[t - nrow * n]
-        }
-    };
-    for (t, _) in tri.iter_mut() {
-        let (a, b, c) = (ref_pos(t[0]), ref_pos(t[1]), ref_pos(t[2]));
-        if (b - a).perp_dot(c - a) < 0.0 {
-            t.swap(1, 2);
-        }
-    }
-    // Quads keep their row order (inner j, inner j + 1, outer j + 1, outer j), which the
-    // collapse logic of hexahedra relies on; whether that is clockwise is remembered for caps.
-    let quad_cw: Vec<bool> = quads
-        .iter()
-        .map(|(q, _)| {
-            let (a, b, c) = (ref_pos(q[0]), ref_pos(q[1]), ref_pos(q[2]));
-            (b - a).perp_dot(c - a) < 0.0
-        })
-        .collect();
+    Ok((rows, ilt_count))
+}
 
-    // Each core point's place between the rays (the ray before it and the fraction of the way
-    // to the next), the same on every ring.
-    let core_rays: Vec<(usize, f64)> = core
-        .new_points
-        .iter()
-        .map(|p| {
-            let x = p.y.atan2(p.x).rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * n as f64;
-            let j = (x.floor() as usize).min(n - 1);
-            (j, x - j as f64)
-        })
-        .collect();
+/// The cross-section triangulated once (step 1): `n` vertices per row numbered angle-major,
+/// the core disk's interior points after them.
+struct Template {
+    n: usize,
+    rows: Vec<Row>,
+    /// Triangles with their region, counter-clockwise about the tangent: the core's first
+    /// (`core_tris` of them, referring to row 0), then two per quad between rows.
+    tri: Vec<([u32; 3], Region)>,
+    core_tris: usize,
+    /// Quads between rows in row order (inner j, inner j + 1, outer j + 1, outer j), which
+    /// the collapse logic of hexahedra relies on, and whether that order is clockwise (for caps).
+    quads: Vec<([u32; 4], Region)>,
+    quad_cw: Vec<bool>,
+    /// The core's interior points on the unit disk, and each one's place between the rays (the
+    /// ray before it and the fraction of the way to the next), the same on every ring.
+    core_points: Vec<DVec2>,
+    core_rays: Vec<(usize, f64)>,
+    cos_sin: Vec<DVec2>,
+}
 
-    // 2. Nodes, with rows that coincide at a ring merged into the row inside them.
+impl Template {
+    fn new(model: &Model, rows: Vec<Row>) -> Result<Template, MeshError> {
+        let n = model.segments;
+        let nrow = rows.len();
+        let cos_sin: Vec<DVec2> = (0..n)
+            .map(|j| {
+                let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+                DVec2::new(a.cos(), a.sin())
+            })
+            .collect();
+        let tv = |r: usize, j: usize| ((j % n) * nrow + r) as u32;
+        let core_ids: Vec<u32> = (0..n).map(|j| tv(0, j)).collect();
+        let core = triangulate_cap(
+            &CapInput { center: DVec2::ZERO, outer: (&cos_sin, &core_ids), inner: None },
+            (nrow * n) as u32,
+        )
+        .map_err(MeshError::Core)?;
+        let mut tri: Vec<([u32; 3], Region)> = Vec::new();
+        let mut quads: Vec<([u32; 4], Region)> = Vec::new();
+        for t in &core.triangles {
+            // The cap's ring ids are row 0's vertices; its new points follow the rows.
+            tri.push(([t[0], t[1], t[2]], Region::Lumen));
+        }
+        for r in 0..nrow - 1 {
+            let region = row_region(&rows, r, &model.stack.regions);
+            for j in 0..n {
+                let q = [tv(r, j), tv(r, j + 1), tv(r + 1, j + 1), tv(r + 1, j)];
+                quads.push((q, region));
+                tri.push(([q[0], q[1], q[2]], region));
+                tri.push(([q[0], q[2], q[3]], region));
+            }
+        }
+        // Orient every template polygon counter-clockwise about the tangent, measured on a
+        // reference cross-section with distinct rows (radius 2 + row) so no area is zero.
+        let ref_pos = |t: u32| -> DVec2 {
+            let t = t as usize;
+            if t < nrow * n {
+                (2.0 + (t % nrow) as f64) * cos_sin[t / nrow]
+            } else {
+                2.0 * core.new_points[t - nrow * n]
+            }
+        };
+        for (t, _) in tri.iter_mut() {
+            let (a, b, c) = (ref_pos(t[0]), ref_pos(t[1]), ref_pos(t[2]));
+            if (b - a).perp_dot(c - a) < 0.0 {
+                t.swap(1, 2);
+            }
+        }
+        let quad_cw: Vec<bool> = quads
+            .iter()
+            .map(|(q, _)| {
+                let (a, b, c) = (ref_pos(q[0]), ref_pos(q[1]), ref_pos(q[2]));
+                (b - a).perp_dot(c - a) < 0.0
+            })
+            .collect();
+        let core_rays: Vec<(usize, f64)> = core
+            .new_points
+            .iter()
+            .map(|p| {
+                let x = p.y.atan2(p.x).rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * n as f64;
+                let j = (x.floor() as usize).min(n - 1);
+                (j, x - j as f64)
+            })
+            .collect();
+        Ok(Template {
+            n,
+            rows,
+            tri,
+            core_tris: core.triangles.len(),
+            quads,
+            quad_cw,
+            core_points: core.new_points,
+            core_rays,
+            cos_sin,
+        })
+    }
+
+    /// Template vertices are numbered angle-major (j * rows + r). Rows merge only with their
+    /// radial neighbour at the same angle, so in every template triangle the two vertices that
+    /// can merge are neighbours in the index order; then the prism split, after dropping the
+    /// tets that repeat a node, still covers the collapsed prism exactly. (Row-major numbering
+    /// breaks this at the angular seam and leaves flat tets there.)
+    fn tv(&self, r: usize, j: usize) -> u32 {
+        ((j % self.n) * self.rows.len() + r) as u32
+    }
+
+    /// Template vertices per ring: the rows' and the core's.
+    fn len(&self) -> usize {
+        self.rows.len() * self.n + self.core_points.len()
+    }
+}
+
+/// The nodes of every ring (step 2), without their positions.
+struct Nodes {
+    /// Node of template vertex t on ring k at `k * template.len() + t`.
+    ids: Vec<u32>,
+    per_ring: usize,
+    /// Per node: ring, angle index (u32::MAX for core), bitmask of layer boundaries it lies on.
+    info: Vec<(u32, u32, u32)>,
+}
+
+impl Nodes {
+    fn node(&self, k: usize, t: u32) -> u32 {
+        self.ids[k * self.per_ring + t as usize]
+    }
+}
+
+/// Step 2: one node per template vertex per ring, placed with the surface pipeline's formula,
+/// with rows that coincide at a ring merged into the row inside them. Returns the nodes' ids and
+/// their positions.
+fn place_nodes(model: &Model, opts: &VolumeOptions, template: &Template, ilt_count: usize) -> (Nodes, Vec<DVec3>) {
+    let (n, nb, nr) = (model.segments, model.stack.boundaries.len(), model.rings.len());
+    let regions = &model.stack.regions;
+    let nrow = template.rows.len();
+    let ntemplate = template.len();
     let mut ids = vec![0u32; nr * ntemplate];
     let mut nodes: Vec<DVec3> = Vec::new();
-    // Per node: ring, angle index (u32::MAX for core), bitmask of layer boundaries it lies on.
     let mut info: Vec<(u32, u32, u32)> = Vec::new();
     for k in 0..nr {
         let base = k * ntemplate;
@@ -362,7 +459,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         let mut core_radius = vec![0.0; n];
         let ring: Vec<f64> =
             (0..n).flat_map(|j| (0..nb).map(move |b| (j, b))).map(|(j, b)| model.radius(k, b, j)).collect();
-        for (r, row) in rows.iter().enumerate() {
+        for (r, row) in template.rows.iter().enumerate() {
             let bit = if let Row::Boundary(b) = *row { 1u32 << b } else { 0 };
             for j in 0..n {
                 let radii = &ring[j * nb..(j + 1) * nb];
@@ -389,12 +486,12 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
                 // Graded thrombus rows that reach the outer boundary coincide with it exactly.
                 let merge = collapsed || (r > 0 && rad == prev_radius[j] && !matches!(row, Row::Bl(_)));
                 if merge {
-                    let id = ids[base + tv(r - 1, j) as usize];
-                    ids[base + tv(r, j) as usize] = id;
+                    let id = ids[base + template.tv(r - 1, j) as usize];
+                    ids[base + template.tv(r, j) as usize] = id;
                     info[id as usize].2 |= bit;
                 } else {
-                    ids[base + tv(r, j) as usize] = nodes.len() as u32;
-                    let p = model.ring_centers[k] + rad * cos_sin[j];
+                    ids[base + template.tv(r, j) as usize] = nodes.len() as u32;
+                    let p = model.ring_centers[k] + rad * template.cos_sin[j];
                     nodes.push(Loft::to_space(&model.frames[k], p));
                     info.push((k as u32, j as u32, bit));
                     prev_radius[j] = rad;
@@ -404,133 +501,146 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
         // The core's template is the unit disk; each ring maps it onto row 0's polygon along
         // the rays (radius linear in angle between the polygon's points), which is the identity
         // scaling for a circle and keeps every triangle positive for a star-shaped section.
-        for (i, (p, &(j, f))) in core.new_points.iter().zip(&core_rays).enumerate() {
+        for (i, (p, &(j, f))) in template.core_points.iter().zip(&template.core_rays).enumerate() {
             let r_core = (1.0 - f) * core_radius[j] + f * core_radius[(j + 1) % n];
             ids[base + nrow * n + i] = nodes.len() as u32;
             nodes.push(Loft::to_space(&model.frames[k], model.ring_centers[k] + r_core * *p));
             info.push((k as u32, u32::MAX, 0));
         }
     }
-    let node = |k: usize, t: u32| ids[k * ntemplate + t as usize];
+    (Nodes { ids, per_ring: ntemplate, info }, nodes)
+}
 
-    // 3-5. Elements.
-    let mut mesh = VolumeMesh { nodes, cells: Vec::new(), faces: Vec::new() };
-    let mut bad = 0usize;
-    match opts.element {
-        Element::Tet4 | Element::Tet10 => {
-            let mut conn = Vec::new();
-            let mut region_of = Vec::new();
-            for k in 0..nr - 1 {
-                for (t, region) in &tri {
-                    let mut s = *t;
-                    s.sort_unstable();
-                    let [u, v, w] = s;
-                    let (u0, v0, w0, u1, v1, w1) =
-                        (node(k, u), node(k, v), node(k, w), node(k + 1, u), node(k + 1, v), node(k + 1, w));
-                    // Collapsed on both rings, the prism is a flat quad: its split would give
-                    // tets of four distinct but coplanar nodes, so it is dropped whole.
-                    if has_repeat(&[u0, v0, w0]) && has_repeat(&[u1, v1, w1]) {
-                        continue;
-                    }
-                    for tet in [[u0, v0, w0, w1], [u0, v0, v1, w1], [u0, u1, v1, w1]] {
-                        if has_repeat(&tet) {
-                            continue;
-                        }
-                        let mut tet = tet;
-                        let vol = tet_volume(tet.map(|i| mesh.nodes[i as usize]));
-                        if vol < 0.0 {
-                            tet.swap(1, 2);
-                        } else if vol == 0.0 {
-                            bad += 1;
-                        }
-                        conn.extend_from_slice(&tet);
-                        region_of.push(region.id());
-                    }
-                }
+/// Steps 3 and 4 for tetrahedra: every template triangle over every ring interval is a prism,
+/// split by the one rule (with the vertices sorted u < v < w: (u v w w'), (u v v' w'),
+/// (u u' v' w')); tets that repeat a node are dropped, and so are prisms flat on both rings.
+/// Returns the count of tets with zero volume.
+fn tet_cells(mesh: &mut VolumeMesh, template: &Template, nodes: &Nodes, nr: usize) -> usize {
+    let node = |k: usize, t: u32| nodes.node(k, t);
+    let mut bad = 0;
+    let mut conn = Vec::new();
+    let mut region_of = Vec::new();
+    for k in 0..nr - 1 {
+        for (t, region) in &template.tri {
+            let mut s = *t;
+            s.sort_unstable();
+            let [u, v, w] = s;
+            let (u0, v0, w0, u1, v1, w1) =
+                (node(k, u), node(k, v), node(k, w), node(k + 1, u), node(k + 1, v), node(k + 1, w));
+            // Collapsed on both rings, the prism is a flat quad: its split would give
+            // tets of four distinct but coplanar nodes, so it is dropped whole.
+            if has_repeat(&[u0, v0, w0]) && has_repeat(&[u1, v1, w1]) {
+                continue;
             }
-            mesh.cells.push(CellBlock { kind: CellKind::Tet4, conn, region: region_of });
+            for tet in [[u0, v0, w0, w1], [u0, v0, v1, w1], [u0, u1, v1, w1]] {
+                if has_repeat(&tet) {
+                    continue;
+                }
+                let mut tet = tet;
+                let vol = tet_volume(tet.map(|i| mesh.nodes[i as usize]));
+                if vol < 0.0 {
+                    tet.swap(1, 2);
+                } else if vol == 0.0 {
+                    bad += 1;
+                }
+                conn.extend_from_slice(&tet);
+                region_of.push(region.id());
+            }
         }
-        Element::Hex8 => {
-            let mut hex = CellBlock { kind: CellKind::Hex8, conn: Vec::new(), region: Vec::new() };
-            let mut wedge = CellBlock { kind: CellKind::Wedge6, conn: Vec::new(), region: Vec::new() };
-            let core_tris = core.triangles.len();
-            for k in 0..nr - 1 {
-                for (t, region) in tri.iter().take(core_tris) {
-                    let w = [
-                        node(k, t[0]),
-                        node(k, t[1]),
-                        node(k, t[2]),
-                        node(k + 1, t[0]),
-                        node(k + 1, t[1]),
-                        node(k + 1, t[2]),
-                    ];
-                    push_wedge(&mut wedge, &mesh.nodes, w, region.id(), &mut bad);
-                }
-                for (q, region) in &quads {
-                    let b = q.map(|t| node(k, t));
-                    let top = q.map(|t| node(k + 1, t));
-                    let collapsed = |f: [u32; 4]| f[0] == f[3] && f[1] == f[2];
-                    if [b, top].iter().any(|f| (f[0] == f[3]) != (f[1] == f[2])) {
-                        return Err(MeshError::input(
-                            "volume",
-                            "hex8",
-                            "a layer that ends part of the way round (an eccentric thrombus) needs tetrahedra at its edge; use --volume tet4 or tet10",
-                        ));
-                    }
-                    match (collapsed(b), collapsed(top)) {
-                        (true, true) => {}
-                        // The inner and outer rows coincide on one ring: the hex is a wedge
-                        // whose triangles are the two angular sides.
-                        (true, false) => push_wedge(
-                            &mut wedge,
-                            &mesh.nodes,
-                            [b[0], top[0], top[3], b[1], top[1], top[2]],
-                            region.id(),
-                            &mut bad,
-                        ),
-                        (false, true) => push_wedge(
-                            &mut wedge,
-                            &mesh.nodes,
-                            [top[0], b[0], b[3], top[1], b[1], b[2]],
-                            region.id(),
-                            &mut bad,
-                        ),
-                        (false, false) => {
-                            let mut h = [b[0], b[1], b[2], b[3], top[0], top[1], top[2], top[3]];
-                            if hex_volume(&mesh.nodes, &h) < 0.0 {
-                                h = [b[0], b[3], b[2], b[1], top[0], top[3], top[2], top[1]];
-                            }
-                            if hex_volume(&mesh.nodes, &h) <= 0.0 {
-                                bad += 1;
-                            }
-                            hex.conn.extend_from_slice(&h);
-                            hex.region.push(region.id());
-                        }
-                    }
-                }
+    }
+    mesh.cells.push(CellBlock { kind: CellKind::Tet4, conn, region: region_of });
+    bad
+}
+
+/// Step 5: the quads between rows extruded into hexahedra and the core's triangles into
+/// wedges; a hexahedron collapsed on one ring is a wedge, on both it is dropped. Refuses a
+/// layer that ends part of the way round (a quad collapsed on one side only). Returns the
+/// count of cells with no positive volume.
+fn hex_cells(mesh: &mut VolumeMesh, template: &Template, nodes: &Nodes, nr: usize) -> Result<usize, MeshError> {
+    let node = |k: usize, t: u32| nodes.node(k, t);
+    let mut bad = 0;
+    let mut hex = CellBlock { kind: CellKind::Hex8, conn: Vec::new(), region: Vec::new() };
+    let mut wedge = CellBlock { kind: CellKind::Wedge6, conn: Vec::new(), region: Vec::new() };
+    for k in 0..nr - 1 {
+        for (t, region) in template.tri.iter().take(template.core_tris) {
+            let w = [node(k, t[0]), node(k, t[1]), node(k, t[2]), node(k + 1, t[0]), node(k + 1, t[1]), node(k + 1, t[2])];
+            push_wedge(&mut wedge, &mesh.nodes, w, region.id(), &mut bad);
+        }
+        for (q, region) in &template.quads {
+            let b = q.map(|t| node(k, t));
+            let top = q.map(|t| node(k + 1, t));
+            let collapsed = |f: [u32; 4]| f[0] == f[3] && f[1] == f[2];
+            if [b, top].iter().any(|f| (f[0] == f[3]) != (f[1] == f[2])) {
+                return Err(MeshError::input(
+                    "volume",
+                    "hex8",
+                    "a layer that ends part of the way round (an eccentric thrombus) needs tetrahedra at its edge; use --volume tet4 or tet10",
+                ));
             }
-            for b in [hex, wedge] {
-                if !b.region.is_empty() {
-                    mesh.cells.push(b);
+            match (collapsed(b), collapsed(top)) {
+                (true, true) => {}
+                // The inner and outer rows coincide on one ring: the hex is a wedge
+                // whose triangles are the two angular sides.
+                (true, false) => push_wedge(
+                    &mut wedge,
+                    &mesh.nodes,
+                    [b[0], top[0], top[3], b[1], top[1], top[2]],
+                    region.id(),
+                    &mut bad,
+                ),
+                (false, true) => push_wedge(
+                    &mut wedge,
+                    &mesh.nodes,
+                    [top[0], b[0], b[3], top[1], b[1], b[2]],
+                    region.id(),
+                    &mut bad,
+                ),
+                (false, false) => {
+                    let mut h = [b[0], b[1], b[2], b[3], top[0], top[1], top[2], top[3]];
+                    if hex_volume(&mesh.nodes, &h) < 0.0 {
+                        h = [b[0], b[3], b[2], b[1], top[0], top[3], top[2], top[1]];
+                    }
+                    if hex_volume(&mesh.nodes, &h) <= 0.0 {
+                        bad += 1;
+                    }
+                    hex.conn.extend_from_slice(&h);
+                    hex.region.push(region.id());
                 }
             }
         }
     }
-    if bad > 0 {
-        return Err(MeshError::Inverted { count: bad });
+    for b in [hex, wedge] {
+        if !b.region.is_empty() {
+            mesh.cells.push(b);
+        }
     }
+    Ok(bad)
+}
 
-    // Tagged faces: tube surfaces of every boundary (interfaces included), then caps.
+/// The tube faces of every layer boundary on every ring interval, tagged as the surface
+/// pipeline tags them: split into the surface's two triangles (quads for Hex8), and left out
+/// where they coincide with the boundary inside, which already has them under its own tag.
+fn tube_faces(
+    loft: &Loft,
+    model: &Model,
+    element: Element,
+    template: &Template,
+    nodes: &Nodes,
+    tri_faces: &mut FaceBlock,
+    quad_faces: &mut FaceBlock,
+) -> Result<(), MeshError> {
+    let (n, nb, nr) = (model.segments, model.stack.boundaries.len(), model.rings.len());
+    let node = |k: usize, t: u32| nodes.node(k, t);
     let tags: Vec<FaceTag> = (0..nb).map(|b| model.stack.boundary_tag(b)).collect::<Result<_, _>>()?;
-    let boundary_row: Vec<usize> = (0..nb).map(|b| rows.iter().position(|r| *r == Row::Boundary(b)).unwrap()).collect();
-    let mut tri_faces = FaceBlock { kind: FaceKind::Tri3, conn: Vec::new(), face_id: Vec::new() };
-    let mut quad_faces = FaceBlock { kind: FaceKind::Quad4, conn: Vec::new(), face_id: Vec::new() };
+    let boundary_row: Vec<usize> =
+        (0..nb).map(|b| template.rows.iter().position(|r| *r == Row::Boundary(b)).unwrap()).collect();
     for b in 0..nb {
         let r = boundary_row[b];
         let rp = if b > 0 { Some(boundary_row[b - 1]) } else { None };
         for k in 0..nr - 1 {
             let tag = sweep::model::extension_tag(loft, tags[b], model.rings[k], model.rings[k + 1]).id();
             let quad = |r: usize, j: usize| {
+                let tv = |r, j| template.tv(r, j);
                 [node(k, tv(r, j)), node(k, tv(r, j + 1)), node(k + 1, tv(r, j + 1)), node(k + 1, tv(r, j))]
             };
             for j in 0..n {
@@ -538,9 +648,9 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
                 // A face coincident with the boundary inside is already there, under the inner
                 // boundary's tag (the rule the surface pipeline uses).
                 let inner = rp.map(|rp| quad(rp, j));
-                if opts.element == Element::Hex8 {
+                if element == Element::Hex8 {
                     if inner != Some([a, bb, c, d]) {
-                        push_quad_face(&mut quad_faces, &mut tri_faces, [a, bb, c, d], tag);
+                        push_quad_face(quad_faces, tri_faces, [a, bb, c, d], tag);
                     }
                 } else {
                     let split = |q: [u32; 4]| {
@@ -563,47 +673,53 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
             }
         }
     }
+    Ok(())
+}
+
+/// The inlet and outlet faces: the template's polygons on the first and last ring (the core's
+/// triangles and the quads for Hex8, every triangle otherwise), tagged by region.
+fn cap_faces(
+    nr: usize,
+    element: Element,
+    template: &Template,
+    nodes: &Nodes,
+    tri_faces: &mut FaceBlock,
+    quad_faces: &mut FaceBlock,
+) {
     for (k, outlet) in [(0usize, false), (nr - 1, true)] {
-        let polys: Vec<(Vec<u32>, Region)> = if opts.element == Element::Hex8 {
-            let core_tris = core.triangles.len();
-            tri.iter()
-                .take(core_tris)
+        let polys: Vec<(Vec<u32>, Region)> = if element == Element::Hex8 {
+            template
+                .tri
+                .iter()
+                .take(template.core_tris)
                 .map(|(t, r)| (t.to_vec(), *r))
                 .chain(
-                    quads
+                    template
+                        .quads
                         .iter()
-                        .zip(&quad_cw)
+                        .zip(&template.quad_cw)
                         .map(|((q, r), &cw)| (if cw { vec![q[0], q[3], q[2], q[1]] } else { q.to_vec() }, *r)),
                 )
                 .collect()
         } else {
-            tri.iter().map(|(t, r)| (t.to_vec(), *r)).collect()
+            template.tri.iter().map(|(t, r)| (t.to_vec(), *r)).collect()
         };
         for (p, region) in polys {
             let tag = if outlet { FaceTag::Outlet(region) } else { FaceTag::Inlet(region) }.id();
-            let mut f: Vec<u32> = p.iter().map(|&t| node(k, t)).collect();
+            let mut f: Vec<u32> = p.iter().map(|&t| nodes.node(k, t)).collect();
             // Template polygons are counter-clockwise about the tangent: right for the outlet,
             // reversed for the inlet, whose outward normal is -tangent.
             if !outlet {
                 f.reverse();
             }
             if f.len() == 4 {
-                push_quad_face(&mut quad_faces, &mut tri_faces, [f[0], f[1], f[2], f[3]], tag);
+                push_quad_face(quad_faces, tri_faces, [f[0], f[1], f[2], f[3]], tag);
             } else if !has_repeat(&f) {
                 tri_faces.conn.extend_from_slice(&f);
                 tri_faces.face_id.push(tag);
             }
         }
     }
-    for b in [tri_faces, quad_faces] {
-        if !b.face_id.is_empty() {
-            mesh.faces.push(b);
-        }
-    }
-    if opts.element == Element::Tet10 {
-        make_quadratic(&mut mesh, &info, loft, model)?;
-    }
-    Ok(mesh)
 }
 
 fn has_repeat(v: &[u32]) -> bool {
