@@ -11,8 +11,9 @@
 //! Control points are homogeneous, `(x w, y w, z w, w)`, as in Piegl and Tiller, "The NURBS
 //! Book" (2nd ed., 1997), section 4.2; a scalar curve is stored with y = z = 0 and w = 1.
 //!
-//! This module depends on `glam` and `std` only.
+//! This module depends on `glam`, `std` and the knot checks of [`crate::interp`] only.
 
+use crate::interp::{check_knots, InterpError};
 use glam::{DVec3, DVec4};
 use std::f64::consts::{FRAC_PI_2, SQRT_2, TAU};
 
@@ -32,11 +33,67 @@ pub struct NurbsCurve {
 /// Degrees up to this evaluate without a heap allocation (the sweep uses 2 and 3).
 const INLINE_DEGREE: usize = 7;
 
+/// Why a [`NurbsCurve`] (its fields set by hand) is not a valid curve.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CurveError {
+    /// A curve of degree p with n control points needs n + p + 1 knots.
+    KnotCount { knots: usize, control: usize, degree: usize },
+    /// A curve of degree p needs at least p + 1 control points.
+    TooFewControlPoints { control: usize, degree: usize },
+    /// Knot `index` is not finite or smaller than the knot before it.
+    Knot { index: usize },
+    /// The domain `[knots[p], knots[n]]` is empty.
+    EmptyDomain,
+}
+
+impl std::fmt::Display for CurveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CurveError::KnotCount { knots, control, degree } => write!(
+                f,
+                "{knots} knots for {control} control points of degree {degree}; a NURBS curve of degree p with n control points needs n + p + 1 knots"
+            ),
+            CurveError::TooFewControlPoints { control, degree } => {
+                write!(f, "{control} control points; a curve of degree {degree} needs at least {}", degree + 1)
+            }
+            CurveError::Knot { index } => {
+                write!(f, "knot {index} is not finite or smaller than the one before; knots must be finite and non-decreasing")
+            }
+            CurveError::EmptyDomain => write!(f, "the curve's parameter domain is empty"),
+        }
+    }
+}
+
+impl std::error::Error for CurveError {}
+
 impl NurbsCurve {
+    /// Checks the invariants that evaluation relies on (the constructors below make only valid
+    /// curves; fields set by hand may not be).
+    pub fn validate(&self) -> Result<(), CurveError> {
+        let (p, n) = (self.degree, self.control.len());
+        if n < p + 1 {
+            return Err(CurveError::TooFewControlPoints { control: n, degree: p });
+        }
+        if self.knots.len() != n + p + 1 {
+            return Err(CurveError::KnotCount { knots: self.knots.len(), control: n, degree: p });
+        }
+        if let Some(index) = (0..self.knots.len()).find(|&i| !self.knots[i].is_finite() || (i > 0 && self.knots[i] < self.knots[i - 1])) {
+            return Err(CurveError::Knot { index });
+        }
+        if !(self.knots[p] < self.knots[n]) {
+            return Err(CurveError::EmptyDomain);
+        }
+        Ok(())
+    }
+
     /// The parameter interval `[knots[p], knots[n + 1]]` on which the curve is defined (n + 1
     /// control points, degree p). For the clamped curves built here that is the whole knot range.
+    /// NaN at both ends for a curve that [`Self::validate`] refuses.
     pub fn domain(&self) -> (f64, f64) {
-        (self.knots[self.degree], self.knots[self.control.len()])
+        match (self.knots.get(self.degree), self.knots.get(self.control.len())) {
+            (Some(&lo), Some(&hi)) if self.validate().is_ok() => (lo, hi),
+            _ => (f64::NAN, f64::NAN),
+        }
     }
 
     /// The point at parameter `u`, clamped into [`Self::domain`].
@@ -44,18 +101,13 @@ impl NurbsCurve {
     /// De Boor's algorithm on the homogeneous control points followed by the division by the
     /// weight (Piegl and Tiller, algorithms A2.1 for the span and A4.1 for the rational point;
     /// de Boor's triangular scheme replaces A4.1's basis-function sum, which it equals). A NaN
-    /// parameter gives a NaN point.
-    ///
-    /// # Panics
-    /// If `knots.len() != control.len() + degree + 1`.
+    /// parameter gives a NaN point, and so does a curve that [`Self::validate`] refuses.
     pub fn eval(&self, u: f64) -> DVec3 {
         let p = self.degree;
-        assert_eq!(
-            self.knots.len(),
-            self.control.len() + p + 1,
-            "a NURBS curve of degree p with n control points needs n + p + 1 knots"
-        );
-        let (lo, hi) = self.domain();
+        if self.validate().is_err() {
+            return DVec3::NAN;
+        }
+        let (lo, hi) = (self.knots[p], self.knots[self.control.len()]);
         let u = u.clamp(lo, hi);
         let k = self.find_span(u);
         let mut inline = [DVec4::ZERO; INLINE_DEGREE + 1];
@@ -133,22 +185,12 @@ impl NurbsCurve {
     /// `y_0, y_0 + h_0 d_0 / 3, y_1 - h_0 d_1 / 3, y_1 + h_1 d_1 / 3, ..., y_n - h_{n-1} d_n / 3, y_n`,
     /// `2 n + 2` of them for `n` intervals, on the knots `x_0 x4, x_1 x2, ..., x_{n-1} x2, x_n x4`.
     ///
-    /// # Panics
-    /// If fewer than two knots are given, the three slices differ in length, or the knots are
-    /// not finite and strictly increasing (repeated arc-length samples must be removed first).
-    pub fn from_hermite(x: &[f64], y: &[f64], d: &[f64]) -> NurbsCurve {
-        assert!(x.len() >= 2, "a Hermite curve needs at least two knots, got {}", x.len());
-        assert!(
-            y.len() == x.len() && d.len() == x.len(),
-            "knots, values and slopes must have the same length ({}, {}, {})",
-            x.len(),
-            y.len(),
-            d.len()
-        );
-        assert!(
-            x.iter().all(|v| v.is_finite()) && x.windows(2).all(|w| w[0] < w[1]),
-            "Hermite knots must be finite and strictly increasing; remove repeated samples"
-        );
+    /// # Errors
+    /// If fewer than two knots are given, the three slices differ in length, the knots are not
+    /// finite and strictly increasing (repeated arc-length samples must be removed first), or a
+    /// value or slope is not finite: the checks of [`crate::Hermite::new`].
+    pub fn from_hermite(x: &[f64], y: &[f64], d: &[f64]) -> Result<NurbsCurve, InterpError> {
+        check_knots(x, &[("values", y), ("slopes", d)])?;
         let n = x.len() - 1;
         let mut knots = Vec::with_capacity(2 * n + 6);
         knots.extend([x[0]; 4]);
@@ -166,7 +208,7 @@ impl NurbsCurve {
             control.push(scalar(y[i + 1] - h * d[i + 1] / 3.0));
         }
         control.push(scalar(y[n]));
-        NurbsCurve { degree: 3, knots, control }
+        Ok(NurbsCurve { degree: 3, knots, control })
     }
 
     /// The full circle of radius `r` about `center` in the plane spanned by the orthonormal
@@ -287,7 +329,7 @@ mod tests {
     #[test]
     fn hermite_nurbs_reproduces_the_hermite_cubic_everywhere() {
         let (x, y, d) = profile();
-        let c = NurbsCurve::from_hermite(&x, &y, &d);
+        let c = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         assert_eq!(c.degree, 3);
         assert_eq!(c.control.len(), 2 * (x.len() - 1) + 2);
         assert_eq!(c.knots.len(), c.control.len() + 4);
@@ -310,7 +352,7 @@ mod tests {
 
     #[test]
     fn hermite_with_two_knots_is_one_cubic() {
-        let c = NurbsCurve::from_hermite(&[2.0, 5.0], &[1.0, -1.0], &[4.0, 4.0]);
+        let c = NurbsCurve::from_hermite(&[2.0, 5.0], &[1.0, -1.0], &[4.0, 4.0]).unwrap();
         assert_eq!(c.knots, vec![2.0, 2.0, 2.0, 2.0, 5.0, 5.0, 5.0, 5.0]);
         assert_eq!(c.control.iter().map(|p| p.x).collect::<Vec<_>>(), vec![1.0, 5.0, -5.0, -1.0]);
         for k in 0..=30 {
@@ -331,7 +373,7 @@ mod tests {
     #[test]
     fn hermite_nurbs_is_c1_at_interior_knots_with_the_given_slopes() {
         let (x, y, d) = profile();
-        let c = NurbsCurve::from_hermite(&x, &y, &d);
+        let c = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         let h = 1e-5;
         for i in 1..x.len() - 1 {
             let (left, right) = one_sided_slopes(|t| c.eval_scalar(t), x[i], h);
@@ -353,7 +395,7 @@ mod tests {
     #[test]
     fn de_boor_agrees_with_the_basis_function_sum() {
         let (x, y, d) = profile();
-        let hermite = NurbsCurve::from_hermite(&x, &y, &d);
+        let hermite = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         let circle = NurbsCurve::circle(DVec3::new(1.0, 2.0, 3.0), DVec3::X, DVec3::Y, 4.0);
         // Degree 4 on a non-uniform knot vector with a triple interior knot, rational.
         let quartic = NurbsCurve {
@@ -384,7 +426,7 @@ mod tests {
     #[test]
     fn parameters_outside_the_domain_are_clamped() {
         let (x, y, d) = profile();
-        let c = NurbsCurve::from_hermite(&x, &y, &d);
+        let c = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
         assert_eq!(c.eval_scalar(-5.0), c.eval_scalar(0.0));
         assert_eq!(c.eval_scalar(1e9), c.eval_scalar(41.5));
         assert_eq!(c.eval_scalar(41.5), 9.5);
@@ -450,8 +492,40 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "strictly increasing")]
-    fn hermite_rejects_repeated_knots() {
-        NurbsCurve::from_hermite(&[0.0, 1.0, 1.0], &[0.0, 1.0, 2.0], &[0.0; 3]);
+    fn hand_made_invalid_curves_evaluate_to_nan() {
+        let (x, y, d) = profile();
+        let good = NurbsCurve::from_hermite(&x, &y, &d).unwrap();
+        assert_eq!(good.validate(), Ok(()));
+        let mut c = good.clone();
+        c.knots.pop();
+        assert!(matches!(c.validate(), Err(CurveError::KnotCount { .. })));
+        assert!(c.eval(1.0).is_nan() && c.domain().0.is_nan());
+        let mut c = good.clone();
+        c.control.clear();
+        assert!(matches!(c.validate(), Err(CurveError::TooFewControlPoints { control: 0, degree: 3 })));
+        assert!(c.eval(1.0).is_nan());
+        let mut c = good.clone();
+        c.knots[5] = f64::NAN;
+        assert_eq!(c.validate(), Err(CurveError::Knot { index: 5 }));
+        let mut c = good;
+        let k = c.knots[0];
+        c.knots.fill(k);
+        assert_eq!(c.validate(), Err(CurveError::EmptyDomain));
+        assert!(c.eval(0.0).is_nan());
+    }
+
+    #[test]
+    fn hermite_rejects_bad_knots_and_data() {
+        let e = NurbsCurve::from_hermite(&[0.0, 1.0, 1.0], &[0.0, 1.0, 2.0], &[0.0; 3]).unwrap_err();
+        assert!(e.to_string().contains("strictly increasing"), "{e}");
+        assert_eq!(NurbsCurve::from_hermite(&[0.0], &[0.0], &[0.0]), Err(InterpError::TooFewKnots { knots: 1 }));
+        assert_eq!(
+            NurbsCurve::from_hermite(&[0.0, 1.0], &[0.0, 1.0], &[0.0]),
+            Err(InterpError::LengthMismatch { what: "slopes", knots: 2, got: 1 })
+        );
+        assert!(matches!(
+            NurbsCurve::from_hermite(&[0.0, 1.0], &[0.0, 1.0], &[f64::NAN, 0.0]),
+            Err(InterpError::NonFinite { what: "slopes", index: 0, .. })
+        ));
     }
 }
