@@ -47,11 +47,28 @@ impl std::error::Error for Error {}
 
 impl From<sweep::SweepError> for Error {
     fn from(e: sweep::SweepError) -> Self {
-        match e {
-            sweep::SweepError::Input { .. } => Error::Input(e.to_string()),
-            other => Error::Geometry(other.to_string()),
+        if e.is_input() {
+            Error::Input(e.to_string())
+        } else {
+            Error::Geometry(e.to_string())
         }
     }
+}
+
+impl From<tetmesh::MeshError> for Error {
+    fn from(e: tetmesh::MeshError) -> Self {
+        if e.is_input() {
+            Error::Input(e.to_string())
+        } else {
+            Error::Geometry(e.to_string())
+        }
+    }
+}
+
+/// A writer refused the pipeline's own mesh: a bug, reported as a geometry that cannot be
+/// written rather than as a panic.
+pub(crate) fn writing(file: &str) -> impl Fn(&dyn std::fmt::Display) -> Error + '_ {
+    move |e| Error::Geometry(format!("writing {file}: {e}"))
 }
 
 /// Shorthand for the library's results.

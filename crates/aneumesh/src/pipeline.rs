@@ -3,6 +3,7 @@
 //! touches a file; [`Build::write`] commits the files atomically.
 
 use crate::cases::Case;
+use crate::error::writing;
 use crate::report::{self, Report};
 use crate::request::{Format, ModelRequest, Options, Request};
 use crate::{Error, Result};
@@ -222,7 +223,7 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         let name = case.names.file_name(region);
         let gids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
         let surface = Surface { name, mesh: &mesh, global_node_ids: &gids, face_name: &face_name };
-        region_files.push(add_surface(&mut out, &surface, &formats, o, o.volume.is_some()));
+        region_files.push(add_surface(&mut out, &surface, &formats, o, o.volume.is_some())?);
         surfaces.push(RegionSurface {
             name: name.to_string(),
             region: region.name().to_string(),
@@ -245,7 +246,7 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         res: &res,
         formats: &formats,
         times: [t_loft, t_sample, t_volume, t_encode],
-    });
+    })?;
     if o.preview {
         let title = o.preview_title.clone().unwrap_or_default();
         let png = crate::preview::render(&title, &report, &surfaces, crate::preview::DEFAULT_SIZE);
@@ -258,7 +259,7 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
 
 /// Encodes the volume mesh in each volume format of `formats` into `out` and returns the file
 /// names. The mesher's output is checked before any writer runs, so a bug shows as an error
-/// naming the problem, not as a panic in a writer.
+/// naming the problem.
 fn add_volume(
     out: &mut OutputSet,
     vm: &VolumeMesh,
@@ -279,12 +280,14 @@ fn add_volume(
         let (name, bytes) = match f {
             Format::Msh => ("mesh.msh", aneumesh_io::volume::msh41(vm, &names, o.binary)),
             Format::Msh22 => ("mesh_v22.msh", aneumesh_io::volume::msh22(vm, &names, o.binary)),
-            Format::Inp => ("mesh.inp", aneumesh_io::volume::inp(vm, &names).into_bytes()),
+            Format::Inp => ("mesh.inp", aneumesh_io::volume::inp(vm, &names).map(String::into_bytes)),
             Format::Vtk => ("mesh.vtk", aneumesh_io::volume::vtk_volume(vm, o.binary)),
             Format::Vtu => {
-                out.add("mesh.vtu", aneumesh_io::volume::vtu(vm, o.binary).into_bytes());
+                let vtu = aneumesh_io::volume::vtu(vm, o.binary).map_err(|e| writing("mesh.vtu")(&e))?;
+                out.add("mesh.vtu", vtu.into_bytes());
                 files.push("mesh.vtu".to_string());
-                for (id, text) in aneumesh_io::volume::face_vtps(vm, o.binary) {
+                let faces = aneumesh_io::volume::face_vtps(vm, o.binary).map_err(|e| writing("mesh_*.vtp")(&e))?;
+                for (id, text) in faces {
                     let file = format!("mesh_{}.vtp", face_name(id));
                     out.add(&file, text.into_bytes());
                     files.push(file);
@@ -293,7 +296,7 @@ fn add_volume(
             }
             _ => continue,
         };
-        out.add(name, bytes);
+        out.add(name, bytes.map_err(|e| writing(name)(&e))?);
         files.push(name.to_string());
     }
     Ok(files)
@@ -307,22 +310,23 @@ pub(crate) fn add_surface(
     formats: &[Format],
     o: &Options,
     volume_run: bool,
-) -> Vec<String> {
+) -> Result<Vec<String>> {
     let mut files = Vec::new();
     for f in formats {
         let bytes = match f {
-            Format::Stl if o.stl_ascii => aneumesh_io::stl_ascii(surface, true).into_bytes(),
+            Format::Stl if o.stl_ascii => aneumesh_io::stl_ascii(surface, true).map(String::into_bytes),
             Format::Stl => aneumesh_io::stl_binary(surface),
-            Format::Obj => aneumesh_io::obj(surface).into_bytes(),
-            Format::Vtk if !volume_run => aneumesh_io::vtk_legacy(surface).into_bytes(),
-            Format::Vtp => aneumesh_io::vtp(surface, o.vtp_binary).into_bytes(),
+            Format::Obj => aneumesh_io::obj(surface).map(String::into_bytes),
+            Format::Vtk if !volume_run => aneumesh_io::vtk_legacy(surface).map(String::into_bytes),
+            Format::Vtp => aneumesh_io::vtp(surface, o.vtp_binary).map(String::into_bytes),
             _ => continue,
         };
         let file = format!("{}.{f}", surface.name);
+        let bytes = bytes.map_err(|e| writing(&file)(&e))?;
         if !files.contains(&file) {
             out.add(&file, bytes);
             files.push(file);
         }
     }
-    files
+    Ok(files)
 }

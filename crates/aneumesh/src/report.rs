@@ -362,7 +362,7 @@ pub(crate) struct Measured<'a> {
 }
 
 /// The report of a lofted model.
-pub(crate) fn layered(m: &Measured) -> Report {
+pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
     let (case, model) = (m.case, m.model);
     let face_name = |id: u32| FaceTag::from_id(id).map(|t| t.name());
     let regions: Vec<RegionReport> = m
@@ -393,7 +393,8 @@ pub(crate) fn layered(m: &Measured) -> Report {
         })
         .collect();
     let t = m.times;
-    Report {
+    let volume_mesh = m.volume.map(|(v, f)| volume_section(case, v, f)).transpose()?;
+    Ok(Report {
         tool: "aneumesh".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         units: "mm".into(),
@@ -419,7 +420,7 @@ pub(crate) fn layered(m: &Measured) -> Report {
             inlet_length: a,
             outlet_length: case.loft.length() - b,
         })),
-        volume_mesh: Some(m.volume.map(|(v, f)| volume_section(case, v, f))),
+        volume_mesh: Some(volume_mesh),
         solids: None,
         interfaces: None,
         warnings: warnings(case),
@@ -430,7 +431,7 @@ pub(crate) fn layered(m: &Measured) -> Report {
             ("volume_mesh".to_string(), ms(t[2] - t[1])),
             ("encoding".to_string(), ms(t[3] - t[2])),
         ]),
-    }
+    })
 }
 
 fn descriptors(model: &Model) -> Descriptors {
@@ -502,9 +503,9 @@ fn warnings(case: &Case) -> Vec<String> {
 }
 
 /// Counts, volumes and quality of the volume mesh, per region.
-fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> VolumeMeshReport {
+fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> crate::Result<VolumeMeshReport> {
     let t = tetmesh::quality::Thresholds::default();
-    let q = tetmesh::quality::quality(v, &t);
+    let q = tetmesh::quality::quality(v, &t)?;
     let regions = q
         .iter()
         .map(|r| VolumeRegionReport {
@@ -528,7 +529,7 @@ fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> VolumeMeshRe
             below_scaled_jacobian: r.below_scaled_jacobian,
         })
         .collect();
-    VolumeMeshReport {
+    Ok(VolumeMeshReport {
         nodes: v.nodes.len(),
         cells: v.cell_count(),
         cell_blocks: v
@@ -538,7 +539,7 @@ fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> VolumeMeshRe
             .collect(),
         tagged_faces: v.face_count(),
         face_ids: v.face_ids(),
-        total_volume: tetmesh::quality::total_volume(v),
+        total_volume: tetmesh::quality::total_volume(v)?,
         thresholds: Thresholds {
             min_dihedral_deg: t.min_dihedral_deg,
             min_radius_ratio: t.min_radius_ratio,
@@ -546,7 +547,7 @@ fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> VolumeMeshRe
         },
         regions,
         files: files.to_vec(),
-    }
+    })
 }
 
 /// How the exact loft relates to the stations, per boundary: the largest deviation from the

@@ -105,7 +105,12 @@ fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Resul
         .collect::<Result<Vec<_>, Error>>()?;
     let mut res = *res;
     if res.segments.is_none() {
-        let n = built.iter().map(|(_, _, loft, stack)| sweep::model::grid_size(loft, stack, &res).0).max();
+        let mut n = None;
+        for (name, _, loft, stack) in &built {
+            let (segments, _, _) =
+                sweep::model::grid_size(loft, stack, &res).map_err(|e| prefix_input(e.into(), name))?;
+            n = n.max(Some(segments));
+        }
         res.segments = n;
     }
     let models = built
@@ -908,7 +913,7 @@ fn encode(
     for (i, m) in c.meshes.iter().enumerate() {
         let r = regions[i].0;
         let surface = Surface { name: r.name(), mesh: m, global_node_ids: &gids[i], face_name: &face_name };
-        let written = add_surface(&mut files, &surface, &formats, o, false);
+        let written = add_surface(&mut files, &surface, &formats, o, false)?;
         region_reports.push(RegionReport {
             name: r.name().into(),
             region: r.name().into(),

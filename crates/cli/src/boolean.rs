@@ -110,8 +110,12 @@ fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
     let gids: Vec<u32> = (1..=mesh.positions.len() as u32).collect();
     let surface = Surface { name: "boolean", mesh, global_node_ids: &gids, face_name: &face_name };
     surface.validate().map_err(|e| Failure::Geometry(format!("result cannot be written: {e:?}")))?;
-    let bytes =
-        if o.binary { aneumesh_io::stl_binary(&surface) } else { aneumesh_io::stl_ascii(&surface, true).into_bytes() };
+    let bytes = if o.binary {
+        aneumesh_io::stl_binary(&surface)
+    } else {
+        aneumesh_io::stl_ascii(&surface, true).map(String::into_bytes)
+    }
+    .map_err(|e| Failure::Geometry(format!("result cannot be written: {e}")))?;
     let t_write = t0.elapsed().as_secs_f64();
     let (dir, name) = split(&o.out)?;
     let mut files = OutputSet::new();

@@ -437,7 +437,11 @@ fn check_model_size(
 /// Checks `res` and `stack` (against `loft`) first, and refuses a grid larger than
 /// `MAX_SEGMENTS` around or `MAX_VERTICES` in all, estimated before anything of that size
 /// is allocated; the error names the resolution field that asks for it.
-pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(usize, Vec<f64>, AngleTable), SweepError> {
+pub fn grid_size(
+    loft: &Loft,
+    stack: &LayerStack,
+    res: &Resolution,
+) -> Result<(usize, Vec<f64>, AngleTable), SweepError> {
     res.validate()?;
     stack.validate(loft)?;
     let outer = stack.boundaries[stack.boundaries.len() - 1];
@@ -657,7 +661,14 @@ struct Grid<'a> {
 }
 
 impl<'a> Grid<'a> {
-    fn new(stack: &LayerStack, res: &Resolution, tol: &Tolerances, n: usize, rings: &'a [f64], radii: &'a [f64]) -> Self {
+    fn new(
+        stack: &LayerStack,
+        res: &Resolution,
+        tol: &Tolerances,
+        n: usize,
+        rings: &'a [f64],
+        radii: &'a [f64],
+    ) -> Self {
         let limit = stack
             .regions
             .iter()
@@ -1091,10 +1102,7 @@ fn loft_region_volumes(
             w.push(h * GW[i]);
         }
     }
-    let frames = loft
-        .centerline
-        .frames(&s, loft.frame_mode)
-        .map_err(SweepError::Frames)?;
+    let frames = loft.centerline.frames(&s, loft.frame_mode).map_err(SweepError::Frames)?;
     let nb = stack.boundaries.len();
     let lb = loft.boundary_count();
     // The grid's rays (the table's even angles): the trapezoid rule on them is already far
