@@ -44,122 +44,139 @@ struct StationJson {
     radii: Vec<serde_json::Value>,
 }
 
-/// One boundary of a sections file: a number is a circle's radius; an object is one of
-/// {"circle": r}, {"ellipse": [a, b], "rotation": degrees}, {"fourier": {"r0": r, "cos": [...],
-/// "sin": [...]}}, {"contour": [[u, v], ...]} (mm in the section plane about its centre) or
-/// {"offset": t}, the boundary inside moved out by t along the rays.
 /// How a station maps a 3D point into its section plane: in-plane coordinates about the
 /// section centre, and the distance off the plane.
 type ToPlane<'a> = &'a dyn Fn(DVec3) -> (DVec2, f64);
 
-fn parse_shape(
-    v: &serde_json::Value,
-    field: &str,
-    inner: Option<&Shape>,
-    plane: Option<ToPlane>,
-) -> Result<Shape, Error> {
-    let bad = |why: &str| Error::Input(format!("{field} = {v}: {why}"));
-    let num = |x: &serde_json::Value, what: &str| {
-        x.as_f64().ok_or_else(|| bad(&format!("{what} must be a number of millimetres")))
-    };
+/// One boundary's JSON value and its field, for messages.
+struct ShapeField<'a> {
+    v: &'a serde_json::Value,
+    field: &'a str,
+}
+
+impl ShapeField<'_> {
+    fn bad(&self, why: &str) -> Error {
+        Error::Input(format!("{} = {}: {why}", self.field, self.v))
+    }
+
+    fn num(&self, x: &serde_json::Value, what: &str) -> Result<f64> {
+        x.as_f64().ok_or_else(|| self.bad(&format!("{what} must be a number of millimetres")))
+    }
+
+    /// `[[a, b], ...]` points of `n` numbers each, named `names` in messages.
+    fn points(&self, x: &serde_json::Value, kind: &str, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+        let form = format!("[{}]", names.join(", "));
+        x.as_array()
+            .ok_or_else(|| self.bad(&format!("{kind} takes a list of {form} points")))?
+            .iter()
+            .map(|p| match p.as_array() {
+                Some(a) if a.len() == names.len() => a.iter().zip(names).map(|(c, n)| self.num(c, n)).collect(),
+                _ => Err(self.bad(&format!("each {kind} point is {form} in mm"))),
+            })
+            .collect()
+    }
+}
+
+/// One boundary of a sections file: a number is a circle's radius; an object is one of
+/// {"circle": r}, {"ellipse": [a, b], "rotation": degrees}, {"fourier": {"r0": r, "cos": [...],
+/// "sin": [...]}}, {"contour": [[u, v], ...]} (mm in the section plane about its centre),
+/// {"contour3d": [[x, y, z], ...]} (mm, projected into the section plane) or {"offset": t}, the
+/// boundary inside moved out by t along the rays.
+fn parse_shape(v: &serde_json::Value, field: &str, inner: Option<&Shape>, plane: Option<ToPlane>) -> Result<Shape> {
+    let f = ShapeField { v, field };
     if let Some(r) = v.as_f64() {
         return Ok(Shape::Circle { radius: r });
     }
     let obj = v
         .as_object()
-        .ok_or_else(|| bad("give a radius or a shape object (circle, ellipse, fourier, contour, offset)"))?;
+        .ok_or_else(|| f.bad("give a radius or a shape object (circle, ellipse, fourier, contour, offset)"))?;
     let allowed: &[&str] = if obj.contains_key("ellipse") { &["ellipse", "rotation"] } else { &[] };
     let kind = ["circle", "ellipse", "fourier", "contour3d", "contour", "offset"]
         .into_iter()
         .find(|k| obj.contains_key(*k))
-        .ok_or_else(|| bad("unknown shape; use circle, ellipse, fourier, contour, contour3d or offset"))?;
+        .ok_or_else(|| f.bad("unknown shape; use circle, ellipse, fourier, contour, contour3d or offset"))?;
     if let Some(k) = obj.keys().find(|k| k.as_str() != kind && !allowed.contains(&k.as_str())) {
-        return Err(bad(&format!("unknown key {k:?} for a {kind}")));
+        return Err(f.bad(&format!("unknown key {k:?} for a {kind}")));
     }
     let x = &obj[kind];
     match kind {
-        "circle" => Ok(Shape::Circle { radius: num(x, "the radius")? }),
-        "ellipse" => {
-            let ab = x.as_array().filter(|a| a.len() == 2).ok_or_else(|| bad("ellipse takes [a, b], its semi-axes"))?;
-            let rotation = obj.get("rotation").map(|r| num(r, "rotation (degrees)")).transpose()?.unwrap_or(0.0);
-            let (a, b) = (num(&ab[0], "a")?, num(&ab[1], "b")?);
-            if !(a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0 && rotation.is_finite()) {
-                return Err(bad("the semi-axes must be positive and the rotation finite"));
-            }
-            Ok(Shape::Ellipse { a, b, rotation: rotation.to_radians() })
-        }
-        "fourier" => {
-            let f = x.as_object().ok_or_else(|| bad("fourier takes {\"r0\": r, \"cos\": [...], \"sin\": [...]}"))?;
-            if let Some(k) = f.keys().find(|k| !["r0", "cos", "sin"].contains(&k.as_str())) {
-                return Err(bad(&format!("unknown fourier key {k:?}; use r0, cos, sin")));
-            }
-            let list = |k: &str| -> Result<Vec<f64>, Error> {
-                match f.get(k) {
-                    None => Ok(Vec::new()),
-                    Some(a) => a
-                        .as_array()
-                        .ok_or_else(|| bad(&format!("{k} must be a list of coefficients")))?
-                        .iter()
-                        .map(|c| num(c, k))
-                        .collect(),
-                }
-            };
-            let r0 = num(f.get("r0").ok_or_else(|| bad("fourier needs r0, the mean radius"))?, "r0")?;
-            let (mut cos, mut sin) = (list("cos")?, list("sin")?);
-            let m = cos.len().max(sin.len());
-            cos.resize(m, 0.0);
-            sin.resize(m, 0.0);
-            if !cos.iter().chain(&sin).chain([&r0]).all(|c| c.is_finite()) {
-                return Err(bad("every coefficient must be finite"));
-            }
-            Ok(Shape::Fourier { r0, cos, sin })
-        }
+        "circle" => Ok(Shape::Circle { radius: f.num(x, "the radius")? }),
+        "ellipse" => ellipse(&f, x, obj.get("rotation")),
+        "fourier" => fourier(&f, x),
         "contour" => {
-            let pts = x
-                .as_array()
-                .ok_or_else(|| bad("contour takes a list of [u, v] points"))?
-                .iter()
-                .map(|p| match p.as_array().map(|a| a.as_slice()) {
-                    Some([u, v]) => Ok(DVec2::new(num(u, "u")?, num(v, "v")?)),
-                    _ => Err(bad("each contour point is [u, v] in mm")),
-                })
-                .collect::<Result<Vec<_>, _>>()?;
+            let pts: Vec<DVec2> = f.points(x, "contour", &["u", "v"])?.iter().map(|p| DVec2::new(p[0], p[1])).collect();
             Shape::contour(&pts).map_err(|e| Error::Input(format!("{field}: {e}")))
         }
-        "contour3d" => {
-            let to_plane = plane.expect("stations with 3D contours get their section planes");
-            let pts = x
-                .as_array()
-                .ok_or_else(|| bad("contour3d takes a list of [x, y, z] points"))?
-                .iter()
-                .map(|p| match p.as_array().map(|a| a.as_slice()) {
-                    Some([a, b, c]) => Ok(to_plane(DVec3::new(num(a, "x")?, num(b, "y")?, num(c, "z")?))),
-                    _ => Err(bad("each contour3d point is [x, y, z] in mm")),
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            let size = pts.iter().map(|(q, _)| q.length()).fold(0.0, f64::max);
-            let limit = Tolerances::default().contour_plane * size;
-            if let Some((i, (_, d))) = pts.iter().enumerate().find(|(_, (_, d))| d.is_nan() || d.abs() > limit) {
-                return Err(Error::Input(format!(
-                    "{field}: contour3d point {i} lies {d:.4} mm off the section plane (allowed {limit:.4} mm, 2% of the contour's size). Sections are perpendicular to the centerline through the stations' origins; put the origin on the vessel's axis at this contour, or give in-plane coordinates with \"contour\""
-                )));
-            }
-            let flat: Vec<DVec2> = pts.iter().map(|(q, _)| *q).collect();
-            Shape::contour(&flat).map_err(|e| Error::Input(format!("{field}: {e}")))
-        }
-        _ => {
-            let by = num(x, "the offset")?;
-            let base =
-                inner.ok_or_else(|| bad("the lumen (first boundary) cannot be an offset of the one inside it"))?;
-            if !(by.is_finite() && by >= 0.0) {
-                return Err(bad("the offset must be zero or a positive thickness in mm"));
-            }
-            Ok(match base {
-                Shape::Circle { radius } => Shape::Circle { radius: radius + by },
-                b => Shape::Offset { base: Box::new(b.clone()), by },
-            })
-        }
+        "contour3d" => contour3d(&f, x, plane),
+        _ => offset(&f, x, inner),
     }
+}
+
+fn ellipse(f: &ShapeField, x: &serde_json::Value, rotation: Option<&serde_json::Value>) -> Result<Shape> {
+    let ab = x.as_array().filter(|a| a.len() == 2).ok_or_else(|| f.bad("ellipse takes [a, b], its semi-axes"))?;
+    let rotation = rotation.map(|r| f.num(r, "rotation (degrees)")).transpose()?.unwrap_or(0.0);
+    let (a, b) = (f.num(&ab[0], "a")?, f.num(&ab[1], "b")?);
+    if !(a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0 && rotation.is_finite()) {
+        return Err(f.bad("the semi-axes must be positive and the rotation finite"));
+    }
+    Ok(Shape::Ellipse { a, b, rotation: rotation.to_radians() })
+}
+
+fn fourier(f: &ShapeField, x: &serde_json::Value) -> Result<Shape> {
+    let o = x.as_object().ok_or_else(|| f.bad("fourier takes {\"r0\": r, \"cos\": [...], \"sin\": [...]}"))?;
+    if let Some(k) = o.keys().find(|k| !["r0", "cos", "sin"].contains(&k.as_str())) {
+        return Err(f.bad(&format!("unknown fourier key {k:?}; use r0, cos, sin")));
+    }
+    let list = |k: &str| -> Result<Vec<f64>> {
+        match o.get(k) {
+            None => Ok(Vec::new()),
+            Some(a) => a
+                .as_array()
+                .ok_or_else(|| f.bad(&format!("{k} must be a list of coefficients")))?
+                .iter()
+                .map(|c| f.num(c, k))
+                .collect(),
+        }
+    };
+    let r0 = f.num(o.get("r0").ok_or_else(|| f.bad("fourier needs r0, the mean radius"))?, "r0")?;
+    let (mut cos, mut sin) = (list("cos")?, list("sin")?);
+    let m = cos.len().max(sin.len());
+    cos.resize(m, 0.0);
+    sin.resize(m, 0.0);
+    if !cos.iter().chain(&sin).chain([&r0]).all(|c| c.is_finite()) {
+        return Err(f.bad("every coefficient must be finite"));
+    }
+    Ok(Shape::Fourier { r0, cos, sin })
+}
+
+/// A 3D contour taken into its section plane, refused where a point lies off the plane by more
+/// than `Tolerances::contour_plane` of the contour's size.
+fn contour3d(f: &ShapeField, x: &serde_json::Value, plane: Option<ToPlane>) -> Result<Shape> {
+    let to_plane = plane.ok_or_else(|| f.bad("3D contours need the stations' section planes"))?;
+    let pts: Vec<(DVec2, f64)> =
+        f.points(x, "contour3d", &["x", "y", "z"])?.iter().map(|p| to_plane(DVec3::new(p[0], p[1], p[2]))).collect();
+    let size = pts.iter().map(|(q, _)| q.length()).fold(0.0, f64::max);
+    let limit = Tolerances::default().contour_plane * size;
+    if let Some((i, (_, d))) = pts.iter().enumerate().find(|(_, (_, d))| d.is_nan() || d.abs() > limit) {
+        return Err(Error::Input(format!(
+            "{}: contour3d point {i} lies {d:.4} mm off the section plane (allowed {limit:.4} mm, 2% of the contour's size). Sections are perpendicular to the centerline through the stations' origins; put the origin on the vessel's axis at this contour, or give in-plane coordinates with \"contour\"",
+            f.field
+        )));
+    }
+    let flat: Vec<DVec2> = pts.iter().map(|(q, _)| *q).collect();
+    Shape::contour(&flat).map_err(|e| Error::Input(format!("{}: {e}", f.field)))
+}
+
+fn offset(f: &ShapeField, x: &serde_json::Value, inner: Option<&Shape>) -> Result<Shape> {
+    let by = f.num(x, "the offset")?;
+    let base = inner.ok_or_else(|| f.bad("the lumen (first boundary) cannot be an offset of the one inside it"))?;
+    if !(by.is_finite() && by >= 0.0) {
+        return Err(f.bad("the offset must be zero or a positive thickness in mm"));
+    }
+    Ok(match base {
+        Shape::Circle { radius } => Shape::Circle { radius: radius + by },
+        b => Shape::Offset { base: Box::new(b.clone()), by },
+    })
 }
 
 fn region_by_name(n: &str) -> Option<Region> {

@@ -313,50 +313,8 @@ fn tag_regions(
         let s = solids.partition_point(|s| s.first <= g) - 1;
         (s, (g - solids[s].first) as usize)
     };
-    // Orientation of each piece against its source triangle: they are coplanar, so the sign of
-    // the dot product of their normals is decided far from zero.
-    let normal = |m: &TriMesh, t: usize| {
-        let [a, b, c] = m.triangles[t].map(|v| m.positions[v as usize]);
-        (b - a).cross(c - a)
-    };
-    let same: Vec<Vec<bool>> = meshes
-        .iter()
-        .map(|m| {
-            (0..m.triangles.len())
-                .map(|t| {
-                    let (s, i) = source(m.face_ids[t]);
-                    normal(m, t).dot(normal(&solids[s].mesh, i)) > 0.0
-                })
-                .collect()
-        })
-        .collect();
-    let mut by_key: BTreeMap<TriKey, Vec<(usize, usize, bool)>> = BTreeMap::new();
-    let mut by_source: BTreeMap<u32, Vec<(usize, usize)>> = BTreeMap::new();
-    for (r, m) in meshes.iter().enumerate() {
-        for t in 0..m.triangles.len() {
-            let (key, parity) = tri_key(m, t);
-            by_key.entry(key).or_default().push((r, t, parity));
-            by_source.entry(m.face_ids[t]).or_default().push((r, t));
-        }
-    }
-    // A piece without a twin may still lie on another region's piece of the same source
-    // triangle, facing the other way: the two regions touch there but their triangles differ
-    // (a non-conforming interface). Its centroid inside that piece says so; this is only used
-    // to tag and report such pieces, so a plain floating-point test is enough.
-    let overlapping = |r: usize, t: usize| -> Option<usize> {
-        let m = &meshes[r];
-        let [a, b, c] = m.triangles[t].map(|v| m.positions[v as usize]);
-        let centroid = (a + b + c) / 3.0;
-        by_source[&m.face_ids[t]].iter().find_map(|&(q, u)| {
-            if q == r || same[q][u] == same[r][t] {
-                return None;
-            }
-            let [p0, p1, p2] = meshes[q].triangles[u].map(|v| meshes[q].positions[v as usize]);
-            let n = (p1 - p0).cross(p2 - p0);
-            let inside = [(p0, p1), (p1, p2), (p2, p0)].iter().all(|&(x, y)| (y - x).cross(centroid - x).dot(n) > 0.0);
-            inside.then_some(q)
-        })
-    };
+    let same = orientations(meshes, solids);
+    let pieces = Pieces::index(meshes);
     let mut pairs: BTreeMap<(usize, usize), (usize, usize)> = BTreeMap::new();
     let mut tags: Vec<Vec<FaceTag>> = Vec::new();
     let mut errors = Vec::new();
@@ -364,8 +322,8 @@ fn tag_regions(
         let mut out = Vec::with_capacity(m.triangles.len());
         for (t, &kept_side) in same[r].iter().enumerate() {
             let (key, parity) = tri_key(m, t);
-            let twin = by_key[&key].iter().find(|&&(q, _, p)| q != r && p != parity).map(|&(q, _, _)| q);
-            let partner = twin.or_else(|| overlapping(r, t));
+            let twin = pieces.by_key[&key].iter().find(|&&(q, _, p)| q != r && p != parity).map(|&(q, _, _)| q);
+            let partner = twin.or_else(|| pieces.overlapping(meshes, &same, r, t));
             let (s, i) = source(m.face_ids[t]);
             let tag = match partner {
                 Some(q) => {
@@ -405,11 +363,81 @@ fn tag_regions(
     for (m, t) in meshes.iter_mut().zip(tags) {
         m.face_ids = t.iter().map(|t| t.id()).collect();
     }
+    Ok(interfaces_of(&pairs, regions))
+}
+
+/// Whether each piece of each region faces the way of its source triangle. They are coplanar,
+/// so the sign of the dot product of their normals is decided far from zero.
+fn orientations(meshes: &[TriMesh], solids: &[Solid]) -> Vec<Vec<bool>> {
+    let normal = |m: &TriMesh, t: usize| {
+        let [a, b, c] = m.triangles[t].map(|v| m.positions[v as usize]);
+        (b - a).cross(c - a)
+    };
+    meshes
+        .iter()
+        .map(|m| {
+            (0..m.triangles.len())
+                .map(|t| {
+                    let g = m.face_ids[t];
+                    let s = solids.partition_point(|s| s.first <= g) - 1;
+                    normal(m, t).dot(normal(&solids[s].mesh, (g - solids[s].first) as usize)) > 0.0
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Every region's pieces, by exact corners (region, triangle, parity) and by source triangle.
+struct Pieces {
+    by_key: BTreeMap<TriKey, Vec<(usize, usize, bool)>>,
+    by_source: BTreeMap<u32, Vec<(usize, usize)>>,
+}
+
+impl Pieces {
+    fn index(meshes: &[TriMesh]) -> Pieces {
+        let mut p = Pieces { by_key: BTreeMap::new(), by_source: BTreeMap::new() };
+        for (r, m) in meshes.iter().enumerate() {
+            for t in 0..m.triangles.len() {
+                let (key, parity) = tri_key(m, t);
+                p.by_key.entry(key).or_default().push((r, t, parity));
+                p.by_source.entry(m.face_ids[t]).or_default().push((r, t));
+            }
+        }
+        p
+    }
+
+    /// The region whose piece of the same source triangle, facing the other way, contains the
+    /// centroid of piece t of region r: the two regions touch there but their triangles differ
+    /// (a non-conforming interface). This only tags and reports such pieces, so a plain
+    /// floating-point test is enough.
+    fn overlapping(&self, meshes: &[TriMesh], same: &[Vec<bool>], r: usize, t: usize) -> Option<usize> {
+        let m = &meshes[r];
+        let [a, b, c] = m.triangles[t].map(|v| m.positions[v as usize]);
+        let centroid = (a + b + c) / 3.0;
+        self.by_source[&m.face_ids[t]].iter().find_map(|&(q, u)| {
+            if q == r || same[q][u] == same[r][t] {
+                return None;
+            }
+            let [p0, p1, p2] = meshes[q].triangles[u].map(|v| meshes[q].positions[v as usize]);
+            let n = (p1 - p0).cross(p2 - p0);
+            let inside = [(p0, p1), (p1, p2), (p2, p0)].iter().all(|&(x, y)| (y - x).cross(centroid - x).dot(n) > 0.0);
+            inside.then_some(q)
+        })
+    }
+}
+
+/// The interfaces from the per-pair counts of (twin, unmatched) triangles, with a warning for
+/// each one that does not conform.
+fn interfaces_of(
+    pairs: &BTreeMap<(usize, usize), (usize, usize)>,
+    regions: &[Region],
+) -> (Vec<Interface>, Vec<String>) {
     let mut interfaces = Vec::new();
     let mut warnings = Vec::new();
-    for (&(a, b), &(twins, unmatched)) in &pairs {
-        // Both sides counted their twins; report the interface's triangles once.
-        let tag = interface_tag(regions[a], regions[b]).expect("checked above");
+    for (&(a, b), &(twins, unmatched)) in pairs {
+        // Both sides counted their twins; report the interface's triangles once. Every pair has
+        // a tag: tag_regions refused the others.
+        let Some(tag) = interface_tag(regions[a], regions[b]) else { continue };
         if unmatched > 0 {
             warnings.push(format!(
                 "regions {} and {} share a surface ({}) that is not conforming: {unmatched} triangles have no identical triangle on the other side. Write the inner region's solid as the same expression that is subtracted from the outer one (README, Sections)",
@@ -420,7 +448,7 @@ fn tag_regions(
         }
         interfaces.push(Interface { regions: (a, b), tag, twins: twins / 2, unmatched });
     }
-    Ok((interfaces, warnings))
+    (interfaces, warnings)
 }
 
 /// A cap patch's vertices must lie within this fraction of its size (the largest of its extent
@@ -481,21 +509,94 @@ impl CapPatch {
 /// or whose triangulation fails a check (a triangle facing the wrong way, a changed area) is
 /// left as it is, and the report says why.
 fn retriangulate_caps(m: &mut TriMesh, sources: &[u32], solids: &[Solid]) -> Vec<CapPatch> {
+    let mut uses = vec![0usize; m.positions.len()];
+    for &v in m.triangles.iter().flatten() {
+        uses[v as usize] += 1;
+    }
+    let patches = cap_patches(m);
+    let mut reports = Vec::new();
+    let mut replaced = vec![false; m.triangles.len()];
+    let mut new_triangles: Vec<([u32; 3], u32)> = Vec::new();
+    for tris in &patches {
+        let Some(tag) = FaceTag::from_id(m.face_ids[tris[0]]) else { continue };
+        let pos = |v: u32| m.positions[v as usize];
+        let corners = |t: &[u32; 3]| t.map(pos);
+        let stats = |list: &mut dyn Iterator<Item = [DVec3; 3]>| {
+            list.fold((0, 0.0, f64::INFINITY), |(n, a, q), p| {
+                (n + 1, a + 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length(), f64::min(q, triangle_quality(p)))
+            })
+        };
+        let before = stats(&mut tris.iter().map(|&t| corners(&m.triangles[t])));
+        let mut report =
+            CapPatch { tag, sources: cap_sources(tris, sources, solids), before, after: before, kept: None };
+        match retriangulate_patch(m, tris, &uses) {
+            Ok((points, triangles)) => {
+                let first = m.positions.len() as u32;
+                let at = |v: u32| if v >= first { points[(v - first) as usize] } else { m.positions[v as usize] };
+                report.after = stats(&mut triangles.iter().map(|t| t.map(at)));
+                for &t in tris {
+                    replaced[t] = true;
+                }
+                m.positions.extend(points);
+                new_triangles.extend(triangles.into_iter().map(|t| (t, tag.id())));
+            }
+            Err(why) => report.kept = Some(why),
+        }
+        reports.push(report);
+    }
+    if !new_triangles.is_empty() {
+        replace_triangles(m, &replaced, new_triangles);
+    }
+    reports
+}
+
+/// The solid caps (solid name, "inlet" / "outlet") a patch's triangles are pieces of.
+fn cap_sources(tris: &[usize], sources: &[u32], solids: &[Solid]) -> BTreeSet<(String, &'static str)> {
+    let mut out = BTreeSet::new();
+    for &t in tris {
+        let g = sources[t];
+        let s = solids.partition_point(|s| s.first <= g) - 1;
+        let cap = match solids[s].kind[(g - solids[s].first) as usize] {
+            FaceTag::Inlet(_) => "inlet",
+            FaceTag::Outlet(_) => "outlet",
+            _ => "tube",
+        };
+        out.insert((solids[s].name.clone(), cap));
+    }
+    out
+}
+
+/// The region's other triangles in their order, then the new caps in patch order; vertices no
+/// triangle uses any more (the dropped interior points) go with the renumbering.
+fn replace_triangles(m: &mut TriMesh, replaced: &[bool], new_triangles: Vec<([u32; 3], u32)>) {
+    let mut triangles = Vec::with_capacity(m.triangles.len());
+    let mut face_ids = Vec::with_capacity(m.triangles.len());
+    for (t, tri) in m.triangles.iter().enumerate() {
+        if !replaced[t] {
+            triangles.push(*tri);
+            face_ids.push(m.face_ids[t]);
+        }
+    }
+    for (t, f) in new_triangles {
+        triangles.push(t);
+        face_ids.push(f);
+    }
+    *m = TriMesh::from_pool(&m.positions, &triangles, &face_ids);
+}
+
+/// The cap patches of a region: edge-connected triangles of one inlet or outlet tag, found in
+/// triangle order, each sorted.
+fn cap_patches(m: &TriMesh) -> Vec<Vec<usize>> {
     let is_cap = |f: u32| matches!(FaceTag::from_id(f), Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)));
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
     let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
-    let mut uses = vec![0usize; m.positions.len()];
     for (t, tri) in m.triangles.iter().enumerate() {
-        for &v in tri {
-            uses[v as usize] += 1;
-        }
         if is_cap(m.face_ids[t]) {
             for k in 0..3 {
                 by_edge.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push(t);
             }
         }
     }
-    // Patches: edge-connected triangles of one tag, found in triangle order.
     let mut patch_of = vec![usize::MAX; m.triangles.len()];
     let mut patches: Vec<Vec<usize>> = Vec::new();
     for seed in 0..m.triangles.len() {
@@ -522,74 +623,19 @@ fn retriangulate_caps(m: &mut TriMesh, sources: &[u32], solids: &[Solid]) -> Vec
         members.sort_unstable();
         patches.push(members);
     }
-    let mut reports = Vec::new();
-    let mut replaced = vec![false; m.triangles.len()];
-    let mut new_triangles: Vec<([u32; 3], u32)> = Vec::new();
-    for tris in &patches {
-        let tag = FaceTag::from_id(m.face_ids[tris[0]]).expect("a cap tag");
-        let pos = |v: u32| m.positions[v as usize];
-        let corners = |t: &[u32; 3]| t.map(pos);
-        let stats = |list: &mut dyn Iterator<Item = [DVec3; 3]>| {
-            list.fold((0, 0.0, f64::INFINITY), |(n, a, q), p| {
-                (n + 1, a + 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length(), f64::min(q, triangle_quality(p)))
-            })
-        };
-        let before = stats(&mut tris.iter().map(|&t| corners(&m.triangles[t])));
-        let mut sources_of = BTreeSet::new();
-        for &t in tris {
-            let g = sources[t];
-            let s = solids.partition_point(|s| s.first <= g) - 1;
-            let cap = match solids[s].kind[(g - solids[s].first) as usize] {
-                FaceTag::Inlet(_) => "inlet",
-                FaceTag::Outlet(_) => "outlet",
-                _ => "tube",
-            };
-            sources_of.insert((solids[s].name.clone(), cap));
-        }
-        let mut report = CapPatch { tag, sources: sources_of, before, after: before, kept: None };
-        match retriangulate_patch(m, tris, &uses) {
-            Ok((points, triangles)) => {
-                let first = m.positions.len() as u32;
-                let at = |v: u32| if v >= first { points[(v - first) as usize] } else { m.positions[v as usize] };
-                report.after = stats(&mut triangles.iter().map(|t| t.map(at)));
-                for &t in tris {
-                    replaced[t] = true;
-                }
-                m.positions.extend(points);
-                new_triangles.extend(triangles.into_iter().map(|t| (t, tag.id())));
-            }
-            Err(why) => report.kept = Some(why),
-        }
-        reports.push(report);
-    }
-    if new_triangles.is_empty() {
-        return reports;
-    }
-    // The region's other triangles in their order, then the new caps in patch order; vertices
-    // no triangle uses any more (the dropped interior points) go with the renumbering.
-    let mut triangles = Vec::with_capacity(m.triangles.len());
-    let mut face_ids = Vec::with_capacity(m.triangles.len());
-    for (t, tri) in m.triangles.iter().enumerate() {
-        if !replaced[t] {
-            triangles.push(*tri);
-            face_ids.push(m.face_ids[t]);
-        }
-    }
-    for (t, f) in new_triangles {
-        triangles.push(t);
-        face_ids.push(f);
-    }
-    *m = TriMesh::from_pool(&m.positions, &triangles, &face_ids);
-    reports
+    patches
 }
 
-/// The new points (ids from `m.positions.len()` on) and triangles of one cap patch, or why it
-/// is left as it is.
-fn retriangulate_patch(
-    m: &TriMesh,
-    tris: &[usize],
-    uses: &[usize],
-) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), &'static str> {
+/// A cap patch's boundary edges (directed as its triangles run), its vertices with their use
+/// counts inside the patch, and the vertices a new triangulation must keep.
+struct PatchOutline {
+    boundary: Vec<(u32, u32)>,
+    in_patch: BTreeMap<u32, usize>,
+    kept: Vec<u32>,
+}
+
+/// The outline of a patch, or why it is not a manifold patch of its own.
+fn patch_outline(m: &TriMesh, tris: &[usize], uses: &[usize]) -> Result<PatchOutline, &'static str> {
     let mut directed: HashSet<(u32, u32)> = HashSet::new();
     for &t in tris {
         let tri = m.triangles[t];
@@ -617,6 +663,17 @@ fn retriangulate_patch(
     // Kept: the boundary, and interior vertices that a triangle outside the patch also uses.
     let kept: Vec<u32> =
         in_patch.iter().filter(|&(v, &n)| on_boundary.contains(v) || uses[*v as usize] > n).map(|(&v, _)| v).collect();
+    Ok(PatchOutline { boundary, in_patch, kept })
+}
+
+/// The new points (ids from `m.positions.len()` on) and triangles of one cap patch, or why it
+/// is left as it is.
+fn retriangulate_patch(
+    m: &TriMesh,
+    tris: &[usize],
+    uses: &[usize],
+) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), &'static str> {
+    let PatchOutline { boundary, in_patch, kept } = patch_outline(m, tris, uses)?;
     let pos = |v: u32| m.positions[v as usize];
 
     // The plane: Newell's normal (the patch's area vector) through a patch vertex.
@@ -631,7 +688,7 @@ fn retriangulate_patch(
     if normal == DVec3::ZERO {
         return Err("the patch has no area");
     }
-    let origin = pos(kept[0]);
+    let origin = pos(*kept.first().ok_or("the patch has no boundary")?);
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for &v in in_patch.keys() {
         lo = lo.min(pos(v));
@@ -641,12 +698,8 @@ fn retriangulate_patch(
     if in_patch.keys().any(|&v| normal.dot(pos(v) - origin).abs() > CAP_PLANE_FIT * size) {
         return Err("the patch is not planar");
     }
-    // The 2D frame: e1 from the axis least aligned with the normal, e2 = normal x e1, so that
-    // counter-clockwise in the frame is counter-clockwise seen from outside, and a plane normal to
-    // an axis gets that plane's own axes (then u e1 + v e2 leaves the third coordinate alone).
-    let axis = (0..3).min_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).expect("three axes");
-    let e1 = (DVec3::AXES[axis] - normal * normal[axis]).normalize();
-    let e2 = normal.cross(e1);
+    // The plane's 2D frame; counter-clockwise in it is counter-clockwise seen from outside.
+    let (e1, e2) = csg::cleanup::plane_frame(normal);
     let local: BTreeMap<u32, usize> = kept.iter().enumerate().map(|(i, &v)| (v, i)).collect();
     let points: Vec<DVec2> = kept
         .iter()

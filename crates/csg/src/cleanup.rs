@@ -220,6 +220,23 @@ fn rim_split_plan(m: &TriMesh, w: &RimWork, v: u32, src: &Sources, near: f64) ->
     Some(out)
 }
 
+/// A 2D frame (e1, e2) of the plane with unit normal `normal`: e1 from the axis least aligned
+/// with the normal, e2 = normal x e1, so that counter-clockwise in the frame is counter-clockwise
+/// seen from the side the normal points to, and a plane normal to an axis gets that plane's own
+/// axes (then u e1 + v e2 leaves the third coordinate alone).
+pub fn plane_frame(normal: DVec3) -> (DVec3, DVec3) {
+    let a = normal.abs();
+    let axis = if a.x <= a.y && a.x <= a.z {
+        0
+    } else if a.y <= a.z {
+        1
+    } else {
+        2
+    };
+    let e1 = (DVec3::AXES[axis] - normal * normal[axis]).normalize();
+    (e1, normal.cross(e1))
+}
+
 /// Triangulates the polygon `chain` (closed by its last-to-first edge) in the plane with unit
 /// normal `normal`, by ear clipping. `along` says whether the chain runs counter-clockwise seen
 /// from the side `normal` points to; the triangles come out in the chain's own orientation.
@@ -235,9 +252,7 @@ fn triangulate_chain(m: &TriMesh, chain: &[u32], normal: DVec3, along: bool) -> 
     if !along {
         poly.reverse();
     }
-    let axis = (0..3).min_by(|&a, &b| normal[a].abs().total_cmp(&normal[b].abs())).expect("three axes");
-    let e1 = (DVec3::AXES[axis] - normal * normal[axis]).normalize();
-    let e2 = normal.cross(e1);
+    let (e1, e2) = plane_frame(normal);
     let flat = |u: u32| {
         let q = m.positions[u as usize];
         DVec2::new(q.dot(e1), q.dot(e2))
