@@ -113,25 +113,60 @@ pub fn run(a: &CohortArgs) -> Result<(), Failure> {
         Some(s) => aneumesh_cohort::shard_cases(&all, s),
         None => all.clone(),
     };
-    let pool = aneumesh::thread_pool(a.threads)?;
     let preview = a.preview || spec.outputs.preview;
     let requests = selected
         .iter()
         .map(|c| aneumesh::cohort::request(&loaded, c, preview))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.prefixed(&format!("spec = {}", spec_path.display())))?;
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(selected.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases {elapsed_precise} (eta {eta})")
-                .unwrap(),
+    let done = run_all(&requests, a)?;
+    let suffix = shard.as_ref().map(|s| format!(".shard-{}-of-{}", s.k, s.n)).unwrap_or_default();
+    // What shards must agree on to be merged: the tool, the spec's content (not its path,
+    // which differs between cluster nodes) and the cohort's size.
+    let meta = json!({
+        "tool": "aneumesh",
+        "version": env!("CARGO_PKG_VERSION"),
+        "spec_hash": aneumesh_cohort::spec_hash(spec, table.as_deref()),
+        "count": all.len(),
+        "shard": shard.as_ref().map(|s| json!({"k": s.k, "n": s.n})),
+    });
+    let rows: Vec<Row> = done.iter().map(|d| d.row.clone()).collect();
+    let mut out = OutputSet::new();
+    out.add(&format!("manifest{suffix}.json"), aneumesh_cohort::manifest_json(&rows, &meta).into_bytes());
+    out.add(&format!("manifest{suffix}.csv"), aneumesh_cohort::manifest_csv(&rows).into_bytes());
+    if preview {
+        if let Some(sheet) = contact_sheet(&done) {
+            out.add(&format!("contact_sheet{suffix}.png"), sheet);
+        }
+    }
+    out.commit(&a.out).map_err(|e| Failure::Io(format!("writing {}: {e}", a.out.display())))?;
+    if a.verbose {
+        let failed = rows.iter().filter(|r| r.status != "ok").count();
+        eprintln!(
+            "aneumesh cohort: {} cases, {} ok, {failed} failed, manifest in {}",
+            rows.len(),
+            rows.len() - failed,
+            a.out.display()
         );
-        Some(b)
-    } else {
-        None
-    };
+    }
+    Ok(())
+}
+
+/// Runs every case on a pool of the cohort's thread count, with a progress bar on a terminal
+/// (lines with `--verbose` otherwise).
+fn run_all(requests: &[CohortRequest], a: &CohortArgs) -> Result<Vec<Done>, Failure> {
+    let pool = aneumesh::thread_pool(a.threads)?;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(requests.len() as u64);
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} cases {elapsed_precise} (eta {eta})")
+        {
+            b.set_style(style);
+        }
+        b
+    });
     let counter = std::sync::atomic::AtomicUsize::new(0);
-    let total = selected.len();
+    let total = requests.len();
     let done: Vec<Done> = pool.install(|| {
         requests
             .par_iter()
@@ -150,49 +185,24 @@ pub fn run(a: &CohortArgs) -> Result<(), Failure> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let suffix = shard.as_ref().map(|s| format!(".shard-{}-of-{}", s.k, s.n)).unwrap_or_default();
-    // What shards must agree on to be merged: the tool, the spec's content (not its path,
-    // which differs between cluster nodes) and the cohort's size.
-    let meta = json!({
-        "tool": "aneumesh",
-        "version": env!("CARGO_PKG_VERSION"),
-        "spec_hash": aneumesh_cohort::spec_hash(spec, table.as_deref()),
-        "count": all.len(),
-        "shard": shard.as_ref().map(|s| json!({"k": s.k, "n": s.n})),
-    });
-    let rows: Vec<Row> = done.iter().map(|d| d.row.clone()).collect();
-    let mut out = OutputSet::new();
-    out.add(&format!("manifest{suffix}.json"), aneumesh_cohort::manifest_json(&rows, &meta).into_bytes());
-    out.add(&format!("manifest{suffix}.csv"), aneumesh_cohort::manifest_csv(&rows).into_bytes());
-    if preview {
-        // Each case kept its preview as the PNG it wrote rather than as pixels: compressed it is
-        // some 50 times smaller than the 1200 x 600 image, so a cohort of thousands holds its
-        // previews in megabytes, and decoding one again for the sheet costs about 10 ms.
-        let thumbs: Vec<(String, aneumesh_render::Image)> = done
-            .iter()
-            .filter_map(|d| {
-                d.preview
-                    .as_ref()
-                    .and_then(|png| aneumesh_render::Image::from_png(png).ok())
-                    .map(|img| (d.row.id.clone(), img))
-            })
-            .collect();
-        if !thumbs.is_empty() {
-            let sheet = aneumesh_render::contact_sheet(&thumbs, 8, 240, 120);
-            out.add(&format!("contact_sheet{suffix}.png"), sheet.to_png());
-        }
-    }
-    out.commit(&a.out).map_err(|e| Failure::Geometry(format!("writing {}: {e}", a.out.display())))?;
-    if a.verbose {
-        let failed = rows.iter().filter(|r| r.status != "ok").count();
-        eprintln!(
-            "aneumesh cohort: {} cases, {} ok, {failed} failed, manifest in {}",
-            rows.len(),
-            rows.len() - failed,
-            a.out.display()
-        );
-    }
-    Ok(())
+    Ok(done)
+}
+
+/// The contact sheet of the cases' previews, if any has one. Each case kept its preview as the
+/// PNG it wrote rather than as pixels: compressed it is some 50 times smaller than the
+/// 1200 x 600 image, so a cohort of thousands holds its previews in megabytes, and decoding one
+/// again for the sheet costs about 10 ms.
+fn contact_sheet(done: &[Done]) -> Option<Vec<u8>> {
+    let thumbs: Vec<(String, aneumesh_render::Image)> = done
+        .iter()
+        .filter_map(|d| {
+            d.preview
+                .as_ref()
+                .and_then(|png| aneumesh_render::Image::from_png(png).ok())
+                .map(|img| (d.row.id.clone(), img))
+        })
+        .collect();
+    (!thumbs.is_empty()).then(|| aneumesh_render::contact_sheet(&thumbs, 8, 240, 120).to_png())
 }
 
 fn merge(m: &MergeArgs) -> Result<(), Failure> {
