@@ -2,7 +2,7 @@
 
 use aneumesh::{Element, Error, Format, FrameMode, Interp, ModelRequest, Named, Options, RegionSet, Request};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
 /// A clap parser for one of the library's named choices (the same spellings everywhere).
@@ -300,13 +300,6 @@ pub struct Common {
     pub preview_title: Option<String>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum OpArg {
-    Union,
-    Difference,
-    Intersection,
-}
-
 /// Options shared by `boolean` and `cut`.
 #[derive(Args, Debug)]
 pub struct CsgOutArgs {
@@ -333,9 +326,9 @@ pub struct BooleanArgs {
     pub a: PathBuf,
     /// Second solid, B.
     pub b: PathBuf,
-    /// The operation; difference is A - B.
-    #[arg(long, value_enum)]
-    pub op: OpArg,
+    /// The operation: union, difference (A - B) or intersection.
+    #[arg(long, value_parser = choice::<csg::Op>())]
+    pub op: csg::Op,
     #[command(flatten)]
     pub output: CsgOutArgs,
 }

@@ -4,11 +4,12 @@
 //! written through an `OutputSet`, so a failed run writes nothing. Pieces of A carry face id 1,
 //! pieces of B 2, a cut's cap 3; the ASCII STL has one solid per id ("a", "b", "cap").
 
-use crate::args::{Command, CsgOutArgs, OpArg};
+use crate::args::{Command, CsgOutArgs};
 use aneumesh::Error as Failure;
+use aneumesh::Named;
 use aneumesh_core::TriMesh;
 use aneumesh_io::{OutputSet, Surface};
-use csg::{CsgError, Op};
+use csg::CsgError;
 use glam::DVec3;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -74,22 +75,26 @@ pub fn run(cmd: &Command) -> Result<(), Failure> {
     pool.install(|| run_in_pool(cmd, out_args))
 }
 
-fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
-    let t0 = Instant::now();
-    let (result, inputs, op_name, t_read, t_op) = match cmd {
+/// What a boolean or cut computed, for the file and the report.
+struct Computed {
+    result: csg::Boolean,
+    inputs: Vec<serde_json::Value>,
+    op_name: &'static str,
+    t_read: f64,
+    t_op: f64,
+}
+
+/// Reads the inputs and runs the boolean or the cut.
+fn compute(cmd: &Command, t0: Instant) -> Result<Computed, Failure> {
+    match cmd {
         Command::Boolean(a) => {
             let (ma, mb) = (read(&a.a, FACE_A)?, read(&a.b, FACE_B)?);
             let t_read = t0.elapsed().as_secs_f64();
-            let op = match a.op {
-                OpArg::Union => Op::Union,
-                OpArg::Difference => Op::Difference,
-                OpArg::Intersection => Op::Intersection,
-            };
             let t = Instant::now();
-            let r = csg::boolean(&ma, &mb, op).map_err(|e| failure(e, &[&a.a, &a.b]))?;
+            let result = csg::boolean(&ma, &mb, a.op).map_err(|e| failure(e, &[&a.a, &a.b]))?;
             let t_op = t.elapsed().as_secs_f64();
             let inputs = vec![summary(&a.a, &ma), summary(&a.b, &mb)];
-            (r, inputs, format!("{:?}", a.op).to_lowercase(), t_read, t_op)
+            Ok(Computed { result, inputs, op_name: a.op.name(), t_read, t_op })
         }
         Command::Cut(a) => {
             let origin = vec3("origin", &a.origin)?;
@@ -100,12 +105,17 @@ fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
             let m = read(&a.input, FACE_A)?;
             let t_read = t0.elapsed().as_secs_f64();
             let t = Instant::now();
-            let r = csg::cut(&m, origin, normal, FACE_CAP).map_err(|e| failure(e, &[&a.input]))?;
+            let result = csg::cut(&m, origin, normal, FACE_CAP).map_err(|e| failure(e, &[&a.input]))?;
             let t_op = t.elapsed().as_secs_f64();
-            (r, vec![summary(&a.input, &m)], "cut".to_string(), t_read, t_op)
+            Ok(Computed { result, inputs: vec![summary(&a.input, &m)], op_name: "cut", t_read, t_op })
         }
-        _ => unreachable!(),
-    };
+        _ => Err(Failure::Input("not a boolean or cut command".into())),
+    }
+}
+
+fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
+    let t0 = Instant::now();
+    let Computed { result, inputs, op_name, t_read, t_op } = compute(cmd, t0)?;
     let mesh = &result.mesh;
     let gids: Vec<u32> = (1..=mesh.positions.len() as u32).collect();
     let surface = Surface { name: "boolean", mesh, global_node_ids: &gids, face_name: &face_name };
@@ -135,7 +145,7 @@ fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
         },
         "time_s": { "read": t_read, "boolean": t_op, "total_before_write": t_write },
     });
-    let text = serde_json::to_string_pretty(&report).expect("report serialises") + "\n";
+    let text = serde_json::to_string_pretty(&report).unwrap_or_default() + "\n";
     // The report goes in the same commit when it shares the output's folder, so both appear
     // together or neither does; elsewhere it is committed right after the mesh.
     let mut later = None;

@@ -85,6 +85,12 @@ pub enum Op {
     Intersection,
 }
 
+impl aneumesh_core::Named for Op {
+    const FIELD: &'static str = "op";
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("union", Op::Union), ("difference", Op::Difference), ("intersection", Op::Intersection)];
+}
+
 /// Where an output triangle came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Source {
