@@ -159,7 +159,7 @@ pub fn triangulate_cap(cap: &CapInput, first_new_id: u32) -> Result<CapOutput, C
     };
     let counts: Vec<f64> = (1..=rings).map(count_of).collect();
     let total: f64 = counts.iter().sum();
-    if !(total <= MAX_CAP_POINTS as f64) {
+    if total.is_nan() || total > MAX_CAP_POINTS as f64 {
         return Err(CapError::TooLarge { points: total });
     }
     // The centre of a disk is one more point.
@@ -284,7 +284,7 @@ pub fn triangulate_region(region: &RegionInput, first_new_id: u32) -> Option<Cap
         // before it is made; the refinement adds at most as many points as there are then.
         let (lo, hi) = bounding_box(region.points);
         let lattice = ((hi.x - lo.x) / h + 1.0) * ((hi.y - lo.y) / (0.866 * h) + 2.0);
-        if !(lattice <= MAX_CAP_POINTS as f64) || first_new_id as f64 + 2.0 * (lattice + n as f64) > u32::MAX as f64 {
+        if lattice.is_nan() || lattice > MAX_CAP_POINTS as f64 || first_new_id as f64 + 2.0 * (lattice + n as f64) > u32::MAX as f64 {
             return None;
         }
     }

@@ -468,7 +468,7 @@ fn profile(
         warnings.push(format!("{field}: rows with equal lengths were averaged"));
     }
     let max = merged.last().unwrap().0;
-    if !(max > 0.0) {
+    if max.is_nan() || max <= 0.0 {
         return Err(SweepError::input(
             field,
             max,

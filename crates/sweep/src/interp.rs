@@ -276,7 +276,7 @@ mod tests {
             if s <= 20.0 || s >= 80.0 {
                 assert_eq!(v, 4.5, "constant neck changed at s={s}: {v}");
             }
-            assert!(v >= 4.5 && v <= 10.3 + 1e-12, "overshoot at s={s}: {v}");
+            assert!((4.5..=10.3 + 1e-12).contains(&v), "overshoot at s={s}: {v}");
         }
         // Monotone between 20 and 50.
         let mut prev = f.eval(20.0);

@@ -143,7 +143,7 @@ impl Loft {
         // Counted in f64 first: an absurd length would otherwise ask for more points than fit.
         for (field, v, e) in [("extend_inlet", inlet, e_in), ("extend_outlet", outlet, e_out)] {
             let points = (e / step).ceil();
-            if !(points <= MAX_EXTENSION_POINTS as f64) {
+            if points.is_nan() || points > MAX_EXTENSION_POINTS as f64 {
                 return Err(SweepError::input(
                     field,
                     crate::model::short(v),

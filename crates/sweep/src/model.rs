@@ -342,7 +342,7 @@ fn segments(r_max: f64, res: &Resolution) -> Result<(usize, Cause), SweepError> 
     }
     // The rounding to a multiple of 8 below keeps a count of at most MAX_SEGMENTS (a multiple of
     // 8) within it.
-    if !(want.0 <= MAX_SEGMENTS as f64) {
+    if want.0.is_nan() || want.0 > MAX_SEGMENTS as f64 {
         let c = want.1;
         return Err(SweepError::input(
             c.field,
@@ -679,7 +679,8 @@ impl<'a> Grid<'a> {
     fn check_lumen(&self, tol: &Tolerances) -> Result<(), SweepError> {
         for k in 0..self.rings.len() {
             for j in 0..self.n {
-                if !(self.radius(k, 0, j) > tol.zero_thickness) {
+                // Not above the tolerance, NaN included.
+                if self.radius(k, 0, j).partial_cmp(&tol.zero_thickness) != Some(std::cmp::Ordering::Greater) {
                     return Err(SweepError::NonPositiveLumen {
                         radius: self.radius(k, 0, j),
                         s: self.rings[k],

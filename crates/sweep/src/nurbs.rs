@@ -80,7 +80,7 @@ impl NurbsCurve {
         if let Some(index) = (0..self.knots.len()).find(|&i| !self.knots[i].is_finite() || (i > 0 && self.knots[i] < self.knots[i - 1])) {
             return Err(CurveError::Knot { index });
         }
-        if !(self.knots[p] < self.knots[n]) {
+        if self.knots[p] >= self.knots[n] {
             return Err(CurveError::EmptyDomain);
         }
         Ok(())

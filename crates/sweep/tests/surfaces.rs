@@ -64,7 +64,7 @@ fn thrombus_case_has_an_ilt_region_only_where_it_is_thick() {
     for t in &ilt.triangles {
         for &v in t {
             let z = m.positions[v as usize].z;
-            assert!(z >= 30.0 - 1e-9 && z <= 70.0 + 1e-9, "ILT vertex at z = {z}");
+            assert!((30.0 - 1e-9..=70.0 + 1e-9).contains(&z), "ILT vertex at z = {z}");
         }
     }
     // The thrombus has no caps, and meets the intima on the ilt_intima tag.
@@ -203,7 +203,7 @@ fn aneupy_manual_example_keeps_its_necks() {
             assert!((r - 4.5).abs() < 1e-12, "lumen {r} at {s}");
             assert!((loft.radius(s, 1) - 5.0).abs() < 1e-12);
         }
-        assert!(r >= 4.5 - 1e-12 && r <= 10.3 + 1e-12);
+        assert!((4.5 - 1e-12..=10.3 + 1e-12).contains(&r));
     }
     let m = build_model(&loft, &stack, &Resolution::default(), &Tolerances::default()).unwrap();
     check_all(&m);
@@ -300,14 +300,14 @@ fn sampled_surface_is_the_nurbs_sweep() {
     for (k, &s) in m.rings.iter().enumerate() {
         // Boundary radii from the B-splines: the outer size minus the thicknesses outside.
         let (cu, cv, outer) = (splines[0].eval_scalar(s), splines[1].eval_scalar(s), splines[2].eval_scalar(s));
-        let mut r = vec![outer; 5];
+        let mut r = [outer; 5];
         for b in (0..4).rev() {
             r[b] = r[b + 1] - splines[3 + b].eval_scalar(s).max(0.0);
         }
         let f = &m.frames[k];
         let centre = f.origin + cu * f.normal + cv * f.binormal;
-        for b in 0..5 {
-            let circle = NurbsCurve::circle(centre, f.normal, f.binormal, r[b]);
+        for (b, &rb) in r.iter().enumerate() {
+            let circle = NurbsCurve::circle(centre, f.normal, f.binormal, rb);
             for j in (0..m.segments).step_by(7) {
                 let theta = 2.0 * std::f64::consts::PI * j as f64 / m.segments as f64;
                 let q = circle.eval(NurbsCurve::circle_param_for_angle(theta));

@@ -279,8 +279,8 @@ fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize
     }
     rows.push(Row::Boundary(0));
     let mut ilt_count = 1;
-    for b in 1..model.stack.boundaries.len() {
-        let m = if regions[b] == Region::Ilt {
+    for (b, &region) in regions.iter().enumerate().skip(1) {
+        let m = if region == Region::Ilt {
             ilt_count = match opts.ilt_layers {
                 Some(m) => m,
                 None => {
@@ -664,7 +664,7 @@ fn tube_faces(
                     let own = split([a, bb, c, d]);
                     let below = inner.map(split);
                     for (i, t) in own.into_iter().enumerate() {
-                        if !has_repeat(&t) && below.map_or(true, |bl| bl[i] != t) {
+                        if !has_repeat(&t) && below.is_none_or(|bl| bl[i] != t) {
                             tri_faces.conn.extend_from_slice(&t);
                             tri_faces.face_id.push(tag);
                         }
