@@ -25,7 +25,7 @@ fn main() {
             )
             .unwrap();
             times.push(t.elapsed().as_secs_f64());
-            tris = m.regions.iter().map(|r| r.triangles.len()).sum::<usize>();
+            tris = m.regions().iter().map(|r| r.triangles.len()).sum::<usize>();
         }
         times.sort_by(f64::total_cmp);
         let med = times[times.len() / 2];

@@ -546,7 +546,7 @@ fn sac_loft(r: &Resolved, req: &DescriptorRequest, span: f64, interp: Interp) ->
 /// wall and the outer wall for every `RegionSet`; so the two-boundary stack used here gives the
 /// very rings the full model has, at less than half the cost.
 fn measure(loft: &Loft, res: &Resolution) -> Result<Descriptors, SweepError> {
-    let stack = LayerStack { boundaries: vec![0, 4], regions: vec![Region::Lumen, Region::Wall] };
+    let stack = LayerStack::known(vec![0, 4], vec![Region::Lumen, Region::Wall]);
     let model = build_model(loft, &stack, res, &Tolerances::default())?;
     Ok(descriptors(&model))
 }

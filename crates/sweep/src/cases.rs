@@ -61,11 +61,11 @@ impl RegionSet {
         use Region::*;
         match self {
             RegionSet::Layered => {
-                LayerStack { boundaries: vec![0, 1, 2, 3, 4], regions: vec![Lumen, Ilt, Intima, Media, Adventitia] }
+                LayerStack::known(vec![0, 1, 2, 3, 4], vec![Lumen, Ilt, Intima, Media, Adventitia])
             }
-            RegionSet::Wall => LayerStack { boundaries: vec![0, 1, 4], regions: vec![Lumen, Ilt, Wall] },
+            RegionSet::Wall => LayerStack::known(vec![0, 1, 4], vec![Lumen, Ilt, Wall]),
             RegionSet::Aneupy => {
-                LayerStack { boundaries: vec![0, 2, 3, 4], regions: vec![Lumen, IltIntima, Media, Adventitia] }
+                LayerStack::known(vec![0, 2, 3, 4], vec![Lumen, IltIntima, Media, Adventitia])
             }
         }
     }
@@ -371,10 +371,7 @@ pub fn sections(
         });
     }
     let loft = Loft::new(cl, frame, stations, interp)?;
-    let stack = LayerStack { boundaries: (0..nb).collect(), regions: layers.to_vec() };
-    for b in 0..nb {
-        stack.boundary_tag(b)?;
-    }
+    let stack = LayerStack::new((0..nb).collect(), layers.to_vec())?;
     Ok((loft, stack))
 }
 
@@ -610,9 +607,9 @@ pub fn patient(
     }
     let loft = Loft::new(cl, p.frame, stations, interp)?;
     let stack = if p.wall_thickness.is_some() {
-        LayerStack { boundaries: vec![0, 1, 2], regions: vec![Region::Lumen, Region::Ilt, Region::Wall] }
+        LayerStack::known(vec![0, 1, 2], vec![Region::Lumen, Region::Ilt, Region::Wall])
     } else {
-        LayerStack { boundaries: vec![0, 1], regions: vec![Region::Lumen, Region::Ilt] }
+        LayerStack::known(vec![0, 1], vec![Region::Lumen, Region::Ilt])
     };
     Ok((loft, stack))
 }

@@ -35,11 +35,11 @@ pub struct Descriptors {
 pub const DILATION_ONSET: f64 = 0.01;
 
 pub fn descriptors(model: &Model) -> Descriptors {
-    let b = model.stack.boundaries.len() - 1;
-    let n = model.segments;
+    let b = model.stack().boundaries().len() - 1;
+    let n = model.segments();
     // A ring's diameter: twice the radius of a circle; the largest caliper through the centre
     // (radius plus the radius opposite) of another section, as a clinician measures D_max.
-    let d: Vec<f64> = (0..model.rings.len())
+    let d: Vec<f64> = (0..model.rings().len())
         .map(|k| {
             if model.is_round() {
                 2.0 * model.radius(k, b, 0)
@@ -48,7 +48,7 @@ pub fn descriptors(model: &Model) -> Descriptors {
             }
         })
         .collect();
-    let s = &model.rings;
+    let s = model.rings();
     let last = d.len() - 1;
     let (kmax, d_max) = d.iter().copied().enumerate().fold((0, f64::MIN), |a, (k, v)| if v > a.1 { (k, v) } else { a });
     let (d_pn, d_dn) = (d[0], d[last]);
@@ -77,12 +77,12 @@ pub fn descriptors(model: &Model) -> Descriptors {
 
     // Undilated axis through the inlet and outlet section centres.
     let centre = |k: usize| {
-        let f = &model.frames[k];
-        let c = model.ring_centers[k];
+        let f = &model.frames()[k];
+        let c = model.ring_centers()[k];
         f.origin + c.x * f.normal + c.y * f.binormal
     };
     let (a0, a1) = (centre(0), centre(last));
-    let f = &model.frames[kmax];
+    let f = &model.frames()[kmax];
     let plane_n = f.normal.cross(f.binormal);
     let c = centre(kmax);
     let dir = a1 - a0;
@@ -111,7 +111,7 @@ pub fn descriptors(model: &Model) -> Descriptors {
 
 /// The radius opposite angle j (at j + n / 2, interpolated when n is odd).
 fn opposite(model: &Model, k: usize, b: usize, j: usize) -> f64 {
-    let n = model.segments;
+    let n = model.segments();
     if n % 2 == 0 {
         model.radius(k, b, j + n / 2)
     } else {
@@ -124,15 +124,15 @@ fn opposite(model: &Model, k: usize, b: usize, j: usize) -> f64 {
 /// where that line leaves the ring polygon on either side (0 behind when the axis lies
 /// outside the section).
 fn along_offset(model: &Model, k: usize, b: usize, axis: DVec3, e: DVec3) -> (f64, f64) {
-    let f = &model.frames[k];
+    let f = &model.frames()[k];
     let dir = if e.length() > 1e-12 { e / e.length() } else { f.normal };
     let to_plane = |p: DVec3| glam::DVec2::new((p - f.origin).dot(f.normal), (p - f.origin).dot(f.binormal));
     let o = to_plane(axis);
     let u = glam::DVec2::new(dir.dot(f.normal), dir.dot(f.binormal)).normalize();
-    let n = model.segments;
+    let n = model.segments();
     let pt = |j: usize| {
         let a = std::f64::consts::TAU * (j % n) as f64 / n as f64;
-        model.ring_centers[k] + model.radius(k, b, j) * glam::DVec2::new(a.cos(), a.sin())
+        model.ring_centers()[k] + model.radius(k, b, j) * glam::DVec2::new(a.cos(), a.sin())
     };
     let (mut behind, mut ahead) = (0.0f64, 0.0f64);
     for j in 0..n {

@@ -27,12 +27,15 @@ use glam::{DVec2, DVec3};
 /// The most centerline points one flow extension may add (`Loft::extend`).
 pub const MAX_EXTENSION_POINTS: usize = 100_000;
 
+/// The stations on their centerline and the interpolants built from them. The fields are
+/// private because the interpolants are derived from the stations: a loft is made by
+/// `Loft::new` (or `extend`) and read through the accessors named as its fields.
 #[derive(Clone, Debug)]
 pub struct Loft {
-    pub centerline: Centerline,
-    pub frame_mode: FrameMode,
-    pub interp: Interp,
-    pub stations: Vec<Station>,
+    centerline: Centerline,
+    frame_mode: FrameMode,
+    interp: Interp,
+    stations: Vec<Station>,
     center_u: Hermite,
     center_v: Hermite,
     /// Whether every station's every boundary is a circle, so one angle describes the loft.
@@ -43,7 +46,7 @@ pub struct Loft {
     thickness: Vec<Hermite>,
     /// Arc lengths where the vessel proper starts and ends when flow extensions were added
     /// (see `extend`); surfaces before and after are tagged as extensions.
-    pub vessel: Option<(f64, f64)>,
+    vessel: Option<(f64, f64)>,
 }
 
 impl Loft {
@@ -193,6 +196,32 @@ impl Loft {
         Ok(loft)
     }
 
+    /// The centerline the stations lie on.
+    pub fn centerline(&self) -> &Centerline {
+        &self.centerline
+    }
+
+    /// How sections are oriented: perpendicular to the centerline or horizontal.
+    pub fn frame_mode(&self) -> FrameMode {
+        self.frame_mode
+    }
+
+    /// The interpolant kind of every profile.
+    pub fn interp(&self) -> Interp {
+        self.interp
+    }
+
+    /// The stations, in increasing arc length, as `Loft::new` checked them.
+    pub fn stations(&self) -> &[Station] {
+        &self.stations
+    }
+
+    /// Arc lengths where the vessel proper starts and ends when flow extensions were added
+    /// (see `extend`); surfaces before and after are tagged as extensions.
+    pub fn vessel(&self) -> Option<(f64, f64)> {
+        self.vessel
+    }
+
     pub fn length(&self) -> f64 {
         self.centerline.length()
     }
@@ -228,8 +257,9 @@ impl Loft {
         if self.round {
             return AngleTable { n, entries: vec![(self.outer.clone(), self.thickness.clone())] };
         }
-        // The stations passed `Loft::new`, which checks their arc lengths and, on its rays, that
-        // every radius is finite; the shapes' radial functions are finite at every angle then.
+        // The stations passed `Loft::new` (they are private, so they cannot have changed since),
+        // which checks their arc lengths and, on its rays, that every radius is finite; the
+        // shapes' radial functions are finite at every angle then.
         let entries = (0..n)
             .map(|j| {
                 interpolants_at(&self.stations, self.interp, std::f64::consts::TAU * j as f64 / n as f64)

@@ -111,18 +111,53 @@ impl Resolution {
 /// Which loft boundaries become surfaces, and the region between each pair.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LayerStack {
-    /// Indices into the loft's boundaries, increasing.
-    pub boundaries: Vec<usize>,
-    /// `regions[0]` is inside `boundaries[0]` (the lumen); `regions[j]` lies between
-    /// `boundaries[j - 1]` and `boundaries[j]`.
-    pub regions: Vec<Region>,
+    boundaries: Vec<usize>,
+    regions: Vec<Region>,
 }
 
 impl LayerStack {
-    /// Checks the stack against the loft it selects from: at least one boundary, one region
-    /// per boundary, the lumen first and every region once, boundary indices increasing and
-    /// inside the loft, and a layer order that is a vessel wall (see `boundary_tag`).
+    /// A stack of `regions[j]` inside selected boundary `boundaries[j]`: checked to have one
+    /// region per boundary (at least one), the lumen first and every region once, increasing
+    /// indices and a layer order that is a vessel wall. Whether the indices exist in a loft is
+    /// checked against the loft by `validate` (and `build_model`).
+    pub fn new(boundaries: Vec<usize>, regions: Vec<Region>) -> Result<LayerStack, SweepError> {
+        let stack = LayerStack { boundaries, regions };
+        stack.check_own()?;
+        Ok(stack)
+    }
+
+    /// A stack known to be valid (the crate's own fixed stacks).
+    pub(crate) fn known(boundaries: Vec<usize>, regions: Vec<Region>) -> LayerStack {
+        LayerStack { boundaries, regions }
+    }
+
+    /// Indices into the loft's boundaries, increasing.
+    pub fn boundaries(&self) -> &[usize] {
+        &self.boundaries
+    }
+
+    /// `regions[0]` is inside `boundaries[0]` (the lumen); `regions[j]` lies between
+    /// `boundaries[j - 1]` and `boundaries[j]`.
+    pub fn regions(&self) -> &[Region] {
+        &self.regions
+    }
+
+    /// Checks the stack against the loft it selects from: what `new` checks, and boundary
+    /// indices inside the loft.
     pub fn validate(&self, loft: &Loft) -> Result<(), SweepError> {
+        self.check_own()?;
+        let lb = loft.boundary_count();
+        if let Some(&b) = self.boundaries.iter().find(|&&b| b >= lb) {
+            return Err(SweepError::input(
+                "stack.boundaries",
+                format!("{:?}", self.boundaries),
+                format!("boundary {b} does not exist; the loft has {lb} boundaries (0 to {})", lb - 1),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_own(&self) -> Result<(), SweepError> {
         let names = || self.regions.iter().map(|r| r.name()).collect::<Vec<_>>().join(", ");
         if self.boundaries.is_empty() || self.regions.len() != self.boundaries.len() {
             return Err(SweepError::input(
@@ -145,19 +180,10 @@ impl LayerStack {
                 format!("region {} appears twice; name each region once", self.regions[i].name()),
             ));
         }
-        let lb = loft.boundary_count();
-        let listed = || format!("{:?}", self.boundaries);
-        if let Some(&b) = self.boundaries.iter().find(|&&b| b >= lb) {
-            return Err(SweepError::input(
-                "stack.boundaries",
-                listed(),
-                format!("boundary {b} does not exist; the loft has {lb} boundaries (0 to {})", lb - 1),
-            ));
-        }
         if self.boundaries.windows(2).any(|w| w[0] >= w[1]) {
             return Err(SweepError::input(
                 "stack.boundaries",
-                listed(),
+                format!("{:?}", self.boundaries),
                 "boundary indices must increase from the lumen outwards",
             ));
         }
@@ -207,19 +233,20 @@ pub struct RegionSurface {
     pub loft_volume: f64,
 }
 
-/// The sampled model: one vertex pool and the region surfaces on it.
+/// The sampled model: one vertex pool and the region surfaces on it. The fields are private
+/// because they are one structure (the grid's radii and vertex ids index the rings, the
+/// segments and the stack; the regions' triangles index the pool): a model is made by
+/// `build_model` and read through the accessors named as its fields.
 #[derive(Clone, Debug)]
 pub struct Model {
-    pub positions: Vec<DVec3>,
-    pub rings: Vec<f64>,
-    pub frames: Vec<Frame>,
-    pub segments: usize,
-    pub ring_centers: Vec<DVec2>,
-    pub stack: LayerStack,
-    pub regions: Vec<RegionSurface>,
-    /// The loft's interpolants at 2 `segments` angles: the grid's angles (even indices) and
-    /// the angles half-way between them (odd), for exact mid-edge points.
-    pub table: AngleTable,
+    positions: Vec<DVec3>,
+    rings: Vec<f64>,
+    frames: Vec<Frame>,
+    segments: usize,
+    ring_centers: Vec<DVec2>,
+    stack: LayerStack,
+    regions: Vec<RegionSurface>,
+    table: AngleTable,
     /// Radius of selected boundary b at ring k and angle j, at `(k * nb + b) * segments + j`.
     radii: Vec<f64>,
     /// Vertex id of selected boundary b at ring k and angle j, same layout. Equal ids mean
@@ -228,6 +255,48 @@ pub struct Model {
 }
 
 impl Model {
+    /// The vertex pool: the grid's vertices in (ring, boundary, angle) order of first use,
+    /// then the caps' interior points.
+    pub fn positions(&self) -> &[DVec3] {
+        &self.positions
+    }
+
+    /// The rings' arc lengths, increasing; every station is one of them.
+    pub fn rings(&self) -> &[f64] {
+        &self.rings
+    }
+
+    /// The section frame at each ring.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Segments around: ring vertex j lies on the ray at angle 2 pi j / segments.
+    pub fn segments(&self) -> usize {
+        self.segments
+    }
+
+    /// Each ring's section centre, in its frame's (normal, binormal) coordinates.
+    pub fn ring_centers(&self) -> &[DVec2] {
+        &self.ring_centers
+    }
+
+    /// The layer stack the model was built for.
+    pub fn stack(&self) -> &LayerStack {
+        &self.stack
+    }
+
+    /// The region surfaces, in stack order, without regions whose layer is absent everywhere.
+    pub fn regions(&self) -> &[RegionSurface] {
+        &self.regions
+    }
+
+    /// The loft's interpolants at 2 `segments` angles: the grid's angles (even indices) and
+    /// the angles half-way between them (odd), for exact mid-edge points.
+    pub fn table(&self) -> &AngleTable {
+        &self.table
+    }
+
     fn at(&self, k: usize, b: usize, j: usize) -> usize {
         (k * self.stack.boundaries.len() + b) * self.segments + j % self.segments
     }
@@ -364,7 +433,7 @@ fn segments(r_max: f64, res: &Resolution) -> Result<(usize, Cause), SweepError> 
 /// points), an annulus the share of that its area has in the disk of its outer boundary.
 fn cap_points_estimate(loft: &Loft, stack: &LayerStack, n: usize) -> f64 {
     let disk = (n as f64).powi(2) / 10.0;
-    let ends = [&loft.stations[0], &loft.stations[loft.stations.len() - 1]];
+    let ends = [&loft.stations()[0], &loft.stations()[loft.stations().len() - 1]];
     ends.iter()
         .map(|st| {
             let mut inner = 0.0;
@@ -441,14 +510,14 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(u
     res.validate()?;
     stack.validate(loft)?;
     let outer = stack.boundaries[stack.boundaries.len() - 1];
-    let r_max = loft.stations.iter().map(|st| st.boundaries[outer].radius_range().1).fold(0.0, f64::max);
+    let r_max = loft.stations().iter().map(|st| st.boundaries[outer].radius_range().1).fold(0.0, f64::max);
     let (n, around) = segments(r_max, res)?;
     let nb = stack.boundaries.len();
     let caps = cap_points_estimate(loft, stack, n);
     // Before the table (2 n interpolants per boundary): the fewest rings there can be, one per
     // station.
     let fewest = Cause::new("segments", n, "give fewer segments");
-    check_model_size(loft.stations.len() as f64, n, nb, caps, &around, &fewest, true)?;
+    check_model_size(loft.stations().len() as f64, n, nb, caps, &around, &fewest, true)?;
     let table = loft.table(2 * n);
     // Along the vessel a chord of length h over a profile of curvature k deviates k h^2 / 8
     // from it. Where the profile bends (the shoulders of the sac) rings are packed closer, so
@@ -463,7 +532,7 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(u
     let mut straight = Cause::new("edge_length", short(res.edge_length), "use a larger edge_length");
     if let Some(a) = res.max_aspect {
         let inner = stack.boundaries[0];
-        let r_min = loft.stations.iter().map(|st| st.boundaries[inner].radius_range().0).fold(f64::INFINITY, f64::min);
+        let r_min = loft.stations().iter().map(|st| st.boundaries[inner].radius_range().0).fold(f64::INFINITY, f64::min);
         let by_aspect = a * 2.0 * std::f64::consts::PI * r_min / n as f64;
         if by_aspect < h_max {
             straight = Cause::new("max_aspect", short(a), "use a larger max_aspect");
@@ -477,10 +546,10 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(u
     let r_out = r_max;
     let mut rings = 1.0;
     let mut most = (0.0, &straight);
-    let steps = (0..loft.stations.len() - 1)
+    let steps = (0..loft.stations().len() - 1)
         .map(|i| {
-            let (a, b) = (loft.stations[i].s, loft.stations[i + 1].s);
-            let kappa = loft.centerline.max_curvature(a, b).1;
+            let (a, b) = (loft.stations()[i].s, loft.stations()[i + 1].s);
+            let kappa = loft.centerline().max_curvature(a, b).1;
             let k = loft.profile_curvature_on(&table, i) + kappa * (1.0 + r_out * kappa);
             // h_max.min(sqrt(8 tol / k)), keeping which of the two bounds it is.
             let (h, cause) = if k > 0.0 && (8.0 * tol / k).sqrt() < h_max {
@@ -512,7 +581,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     // 1. Checks the resolution and the stack, and refuses a grid too large to allocate.
     let (n, steps, table) = grid_size(loft, stack, res)?;
     let tags: Vec<FaceTag> = (0..stack.boundaries.len()).map(|b| stack.boundary_tag(b)).collect::<Result<_, _>>()?;
-    let station_s: Vec<f64> = loft.stations.iter().map(|s| s.s).collect();
+    let station_s: Vec<f64> = loft.stations().iter().map(|s| s.s).collect();
     let rings = ring_positions(&station_s, &steps);
     // 2.
     let frames = ring_frames(loft, stack, &table, &rings, tol)?;
@@ -533,7 +602,7 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
     // stations (squares and cubes of cubic interpolants), which five-point Gauss-Legendre
     // integrates exactly per station interval; a bend's sweep rate is not polynomial, so there
     // the quadrature follows the rings, as it does where the C2 option clamps a thickness.
-    let volumes = if loft.centerline.is_straight() && loft.interp == crate::interp::Interp::Pchip {
+    let volumes = if loft.centerline().is_straight() && loft.interp() == crate::interp::Interp::Pchip {
         loft_region_volumes(loft, stack, &table, &station_s)?
     } else {
         loft_region_volumes(loft, stack, &table, &rings)?
@@ -596,13 +665,13 @@ fn ring_frames(
         }
     }
     fine.push(rings[rings.len() - 1]);
-    let fine_frames = loft.centerline.frames(&fine, loft.frame_mode).map_err(SweepError::Frames)?;
+    let fine_frames = loft.centerline().frames(&fine, loft.frame_mode()).map_err(SweepError::Frames)?;
     check_fold(loft, stack, table, &fine, &fine_frames, tol)?;
-    if loft.frame_mode == FrameMode::RotationMinimising {
+    if loft.frame_mode() == FrameMode::RotationMinimising {
         // The samples above can straddle a curvature peak; check the peak of every ring
         // interval too, where the centerline itself says it is.
-        let peaks: Vec<f64> = rings.windows(2).map(|w| loft.centerline.max_curvature(w[0], w[1]).0).collect();
-        let peak_frames = loft.centerline.frames(&peaks, loft.frame_mode).map_err(SweepError::Frames)?;
+        let peaks: Vec<f64> = rings.windows(2).map(|w| loft.centerline().max_curvature(w[0], w[1]).0).collect();
+        let peak_frames = loft.centerline().frames(&peaks, loft.frame_mode()).map_err(SweepError::Frames)?;
         check_fold(loft, stack, table, &peaks, &peak_frames, tol)?;
     }
     let frames: Vec<Frame> = fine_frames.iter().step_by(SUB).cloned().collect();
@@ -983,7 +1052,7 @@ fn angle_deg(j: usize, n: usize) -> f64 {
 /// The tag of a tube surface on the ring interval [s0, s1]: its own, or its extension tag on a
 /// flow extension (the vessel's ends are rings, so an interval is wholly on one side).
 pub fn extension_tag(loft: &Loft, tag: FaceTag, s0: f64, s1: f64) -> FaceTag {
-    match loft.vessel {
+    match loft.vessel() {
         Some((a, _)) if 0.5 * (s0 + s1) < a => tag.on_extension(true),
         Some((_, b)) if 0.5 * (s0 + s1) > b => tag.on_extension(false),
         _ => tag,
@@ -1015,19 +1084,19 @@ fn check_fold(
         })
         .collect();
     for (k, f) in frames.iter().enumerate() {
-        match loft.frame_mode {
+        match loft.frame_mode() {
             FrameMode::FixedZ => {
-                let t = loft.centerline.tangent(s[k]);
+                let t = loft.centerline().tangent(s[k]);
                 if t.z <= tol.fold_margin {
                     return Err(SweepError::NotRising { s: s[k], tangent_z: t.z });
                 }
             }
             FrameMode::RotationMinimising => {
-                let kappa = loft.centerline.curvature(s[k]);
+                let kappa = loft.centerline().curvature(s[k]);
                 if kappa <= 0.0 {
                     continue;
                 }
-                let nc = loft.centerline.curvature_normal(s[k]);
+                let nc = loft.centerline().curvature_normal(s[k]);
                 let c = loft.center(s[k]);
                 let (nu, nv) = (nc.dot(f.normal), nc.dot(f.binormal));
                 // The farthest reach of the outer wall towards the centre of curvature. A circle
@@ -1093,8 +1162,8 @@ fn loft_region_volumes(
         }
     }
     let frames = loft
-        .centerline
-        .frames(&s, loft.frame_mode)
+        .centerline()
+        .frames(&s, loft.frame_mode())
         .map_err(SweepError::Frames)?;
     let nb = stack.boundaries.len();
     let lb = loft.boundary_count();
@@ -1138,12 +1207,12 @@ fn loft_region_volumes(
                 }
             }
             let kappa_dot = |mb: DVec2| -> f64 {
-                match loft.frame_mode {
+                match loft.frame_mode() {
                     FrameMode::FixedZ => 0.0,
                     FrameMode::RotationMinimising => {
-                        let kappa = loft.centerline.curvature(si);
+                        let kappa = loft.centerline().curvature(si);
                         if kappa > 0.0 {
-                            let nc = loft.centerline.curvature_normal(si);
+                            let nc = loft.centerline().curvature_normal(si);
                             kappa * (mb.x * nc.dot(frames[i].normal) + mb.y * nc.dot(frames[i].binormal))
                         } else {
                             0.0
@@ -1151,8 +1220,8 @@ fn loft_region_volumes(
                     }
                 }
             };
-            let dz = match loft.frame_mode {
-                FrameMode::FixedZ => loft.centerline.tangent(si).z,
+            let dz = match loft.frame_mode() {
+                FrameMode::FixedZ => loft.centerline().tangent(si).z,
                 FrameMode::RotationMinimising => 1.0,
             };
             (0..nb)

@@ -81,21 +81,24 @@ fn huge_resolutions_are_refused_from_an_estimate() {
 }
 
 #[test]
-fn layer_stacks_are_checked_against_the_loft() {
-    let res = Resolution { edge_length: 4.0, segments: Some(16), ..Default::default() };
-    let t = Tolerances::default();
-    let check = |stack: LayerStack, field: &str, words: &[&str]| {
-        input_error(build_model(&loft(), &stack, &res, &t), field, words);
-        input_error(grid_size(&loft(), &stack, &res), field, words);
-    };
+fn layer_stacks_are_checked_on_their_own_and_against_the_loft() {
     use Region::*;
-    check(LayerStack { boundaries: vec![], regions: vec![] }, "layers", &["at least one"]);
-    check(LayerStack { boundaries: vec![0, 4], regions: vec![Lumen] }, "layers", &["1 regions for 2 boundaries"]);
-    check(LayerStack { boundaries: vec![0, 4], regions: vec![Wall, Lumen] }, "layers", &["lumen"]);
-    check(LayerStack { boundaries: vec![0, 4], regions: vec![Lumen, Lumen] }, "layers", &["twice"]);
-    check(LayerStack { boundaries: vec![0, 7], regions: vec![Lumen, Wall] }, "stack.boundaries", &["boundary 7", "5 boundaries"]);
-    check(LayerStack { boundaries: vec![4, 0], regions: vec![Lumen, Wall] }, "stack.boundaries", &["increase"]);
-    check(LayerStack { boundaries: vec![0, 1, 4], regions: vec![Lumen, Media, Ilt] }, "layers", &["not a vessel wall"]);
+    let own = |boundaries: Vec<usize>, regions: Vec<Region>, field: &str, words: &[&str]| {
+        input_error(LayerStack::new(boundaries, regions), field, words);
+    };
+    own(vec![], vec![], "layers", &["at least one"]);
+    own(vec![0, 4], vec![Lumen], "layers", &["1 regions for 2 boundaries"]);
+    own(vec![0, 4], vec![Wall, Lumen], "layers", &["lumen"]);
+    own(vec![0, 4], vec![Lumen, Lumen], "layers", &["twice"]);
+    own(vec![4, 0], vec![Lumen, Wall], "stack.boundaries", &["increase"]);
+    own(vec![0, 1, 4], vec![Lumen, Media, Ilt], "layers", &["not a vessel wall"]);
+    // A boundary the loft does not have is found against the loft.
+    let res = Resolution { edge_length: 4.0, segments: Some(16), ..Default::default() };
+    let stack = LayerStack::new(vec![0, 7], vec![Lumen, Wall]).unwrap();
+    let words = ["boundary 7", "5 boundaries"];
+    input_error(stack.validate(&loft()), "stack.boundaries", &words);
+    input_error(build_model(&loft(), &stack, &res, &Tolerances::default()), "stack.boundaries", &words);
+    input_error(grid_size(&loft(), &stack, &res), "stack.boundaries", &words);
     // boundary_tag on a boundary the stack does not have.
     let s = RegionSet::Wall.stack();
     assert!(matches!(s.boundary_tag(7), Err(SweepError::Input { .. })));

@@ -94,10 +94,10 @@ fn build_and_measure(c: &Case) -> (Resolved, Descriptors) {
     let (loft, r) = sac_from_descriptors(&c.req, Interp::Pchip, &res).unwrap_or_else(|e| panic!("{}: {e}", c.name));
     for set in [RegionSet::Layered, RegionSet::Wall, RegionSet::Aneupy] {
         let model = build_model(&loft, &set.stack(), &res, &Tolerances::default()).unwrap();
-        for i in 0..model.regions.len() {
+        for i in 0..model.regions().len() {
             let (mesh, _) = model.region_mesh(i);
             check_closed_oriented(&mesh)
-                .unwrap_or_else(|e| panic!("{}: {:?} not closed: {e}", c.name, model.regions[i].region));
+                .unwrap_or_else(|e| panic!("{}: {:?} not closed: {e}", c.name, model.regions()[i].region));
         }
         let d = descriptors(&model);
         if set != RegionSet::Layered {
@@ -149,12 +149,12 @@ fn the_sac_is_centred_and_the_shift_points_plus_x() {
     let c = &cases()[2];
     let res = Resolution::default();
     let (loft, r) = sac_from_descriptors(&c.req, Interp::Pchip, &res).unwrap();
-    let sac = loft.stations.iter().find(|s| s.name == "sac").unwrap();
+    let sac = loft.stations().iter().find(|s| s.name == "sac").unwrap();
     assert!((sac.s - 50.0).abs() < 1e-12);
     let e = 0.5 * r.d_max * (1.0 - r.beta) / (1.0 + r.beta);
     assert!((sac.center.x - e).abs() < 1e-12 && sac.center.y == 0.0);
     // The frame's normal, along which center.x offsets, is +x on the straight z axis.
-    let f = &loft.centerline.frames(&[sac.s], centerline::FrameMode::RotationMinimising).unwrap()[0];
+    let f = &loft.centerline().frames(&[sac.s], centerline::FrameMode::RotationMinimising).unwrap()[0];
     assert!((f.normal - glam::DVec3::X).length() < 1e-12, "{:?}", f.normal);
     // Necks straight and centred: both ends of the loft have no offset and the neck radius.
     for s in [0.0, loft.length()] {
@@ -345,7 +345,7 @@ fn a_grid_of_shapes_matches_at_the_length_they_need() {
                 q.length = min_length(&resolve(&q).unwrap()).ceil();
                 let (loft, r) = sac_from_descriptors(&q, Interp::Pchip, &res).unwrap_or_else(|e| panic!("{q:?}: {e}"));
                 let m = build_model(&loft, &RegionSet::Wall.stack(), &res, &Tolerances::default()).unwrap();
-                for i in 0..m.regions.len() {
+                for i in 0..m.regions().len() {
                     check_closed_oriented(&m.region_mesh(i).0).unwrap();
                 }
                 let d = descriptors(&m);

@@ -15,20 +15,20 @@ fn model(p: &IdealizedParams, set: RegionSet, res: &Resolution) -> Model {
 
 /// Check helper: every region closed, 2-manifold, outward; returns (region, mesh volume, loft volume).
 fn check_all(m: &Model) -> Vec<(Region, f64, f64)> {
-    (0..m.regions.len())
+    (0..m.regions().len())
         .map(|i| {
             let (mesh, _) = m.region_mesh(i);
-            let stats = check_closed_oriented(&mesh).unwrap_or_else(|e| panic!("{:?}: {e}", m.regions[i].region));
+            let stats = check_closed_oriented(&mesh).unwrap_or_else(|e| panic!("{:?}: {e}", m.regions()[i].region));
             let hits = aneumesh_core::intersect::find_self_intersections(&mesh, 1);
-            assert!(hits.is_empty(), "{:?} self-intersects: {hits:?}", m.regions[i].region);
-            (m.regions[i].region, stats.volume, m.regions[i].loft_volume)
+            assert!(hits.is_empty(), "{:?} self-intersects: {hits:?}", m.regions()[i].region);
+            (m.regions()[i].region, stats.volume, m.regions()[i].loft_volume)
         })
         .collect()
 }
 
 fn outer_solid(p: &IdealizedParams, res: &Resolution) -> TriMesh {
     let loft = cases::idealized(p, Interp::Pchip).unwrap();
-    let stack = LayerStack { boundaries: vec![4], regions: vec![Region::Lumen] };
+    let stack = LayerStack::new(vec![4], vec![Region::Lumen]).unwrap();
     let m = build_model(&loft, &stack, res, &Tolerances::default()).unwrap();
     m.region_mesh(0).0
 }
@@ -58,19 +58,19 @@ fn thrombus_case_has_an_ilt_region_only_where_it_is_thick() {
     let m = model(&p, RegionSet::Layered, &Resolution::default());
     let got = check_all(&m);
     assert_eq!(got[1].0, Region::Ilt);
-    let ilt = &m.regions[1];
+    let ilt = &m.regions()[1];
     // AneuPy thins the lumen only at stations 4, 5, 6, so the thrombus lies strictly between
     // the stations at z = 30 and z = 70.
     for t in &ilt.triangles {
         for &v in t {
-            let z = m.positions[v as usize].z;
+            let z = m.positions()[v as usize].z;
             assert!((30.0 - 1e-9..=70.0 + 1e-9).contains(&z), "ILT vertex at z = {z}");
         }
     }
     // The thrombus has no caps, and meets the intima on the ilt_intima tag.
-    let ids: Vec<u32> = TriMesh::from_pool(&m.positions, &ilt.triangles, &ilt.face_ids).face_id_set();
+    let ids: Vec<u32> = TriMesh::from_pool(m.positions(), &ilt.triangles, &ilt.face_ids).face_id_set();
     assert_eq!(ids, vec![FaceTag::LumenWall.id(), FaceTag::IltIntima.id()]);
-    let intima = TriMesh::from_pool(&m.positions, &m.regions[2].triangles, &m.regions[2].face_ids);
+    let intima = TriMesh::from_pool(m.positions(), &m.regions()[2].triangles, &m.regions()[2].face_ids);
     assert_eq!(
         intima.face_id_set(),
         vec![1, 2, 3, FaceTag::Inlet(Region::Intima).id(), FaceTag::Outlet(Region::Intima).id()]
@@ -97,7 +97,7 @@ fn interfaces_share_vertices() {
     let p = IdealizedParams { wall_thickness_ilt: 3.0, ..Default::default() };
     let m = model(&p, RegionSet::Layered, &Resolution { edge_length: 2.0, min_segments: 32, ..Default::default() });
     let tagged = |ri: usize, tag: FaceTag| -> Vec<u32> {
-        let r = &m.regions[ri];
+        let r = &m.regions()[ri];
         let mut v: Vec<u32> =
             r.triangles.iter().zip(&r.face_ids).filter(|(_, &f)| f == tag.id()).flat_map(|(t, _)| *t).collect();
         v.sort();
@@ -119,7 +119,7 @@ fn every_station_is_reproduced_exactly() {
     let p = IdealizedParams { x_shift: 5.0, wall_thickness_ilt: 2.0, ..Default::default() };
     for interp in [Interp::Pchip, Interp::C2] {
         let loft = cases::idealized(&p, interp).unwrap();
-        for st in &loft.stations {
+        for st in loft.stations() {
             for (b, shape) in st.boundaries.iter().enumerate() {
                 let r = shape.size();
                 assert!((loft.radius(st.s, b) - r).abs() <= 1e-9 * r, "{} b{b}", st.name);
@@ -130,12 +130,12 @@ fn every_station_is_reproduced_exactly() {
     // The mesh has a ring at every station, with vertices on the given circle.
     let m = model(&p, RegionSet::Layered, &Resolution::default());
     let loft = cases::idealized(&p, Interp::Pchip).unwrap();
-    for st in &loft.stations {
-        let k = m.rings.iter().position(|&s| s == st.s).expect("ring at station");
+    for st in loft.stations() {
+        let k = m.rings().iter().position(|&s| s == st.s).expect("ring at station");
         for b in 0..5 {
             let c = DVec3::new(st.center.x, st.center.y, st.s);
-            for j in 0..m.segments {
-                let v = m.positions[m.vid(k, b, j) as usize];
+            for j in 0..m.segments() {
+                let v = m.positions()[m.vid(k, b, j) as usize];
                 let r = (v - c).length();
                 let want = st.boundaries[b].size();
                 assert!((r - want).abs() <= 1e-9 * want, "{} b{b}: {r} vs {want}", st.name);
@@ -151,7 +151,7 @@ fn volume_converges_at_second_order() {
     for (h, n) in [(2.0, 32), (1.0, 64), (0.5, 128)] {
         let m = model(&p, RegionSet::Layered, &Resolution { edge_length: h, segments: Some(n), ..Default::default() });
         let (mesh, _) = m.region_mesh(0);
-        errs.push((mesh.signed_volume() - m.regions[0].loft_volume).abs() / m.regions[0].loft_volume);
+        errs.push((mesh.signed_volume() - m.regions()[0].loft_volume).abs() / m.regions()[0].loft_volume);
     }
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
@@ -170,13 +170,13 @@ fn same_output_on_one_and_two_threads() {
             .install(|| model(&p, RegionSet::Layered, &Resolution::default()))
     };
     let (a, b) = (run(1), run(2));
-    assert_eq!(a.positions.len(), b.positions.len());
+    assert_eq!(a.positions().len(), b.positions().len());
     assert!(a
-        .positions
+        .positions()
         .iter()
-        .zip(&b.positions)
+        .zip(b.positions())
         .all(|(x, y)| x.to_array().map(f64::to_bits) == y.to_array().map(f64::to_bits)));
-    assert_eq!(a.regions, b.regions);
+    assert_eq!(a.regions(), b.regions());
 }
 
 #[test]
@@ -231,24 +231,24 @@ fn arc_loft(bend_radius: f64, tube_radius: f64) -> Loft {
 #[test]
 fn curved_tube_matches_pappus() {
     let loft = arc_loft(30.0, 12.0);
-    let stack = LayerStack { boundaries: vec![0], regions: vec![Region::Lumen] };
+    let stack = LayerStack::new(vec![0], vec![Region::Lumen]).unwrap();
     let m = build_model(&loft, &stack, &Resolution::default(), &Tolerances::default()).unwrap();
     let (mesh, _) = m.region_mesh(0);
     check_closed_oriented(&mesh).unwrap();
     assert!(aneumesh_core::intersect::find_self_intersections(&mesh, 1).is_empty());
     // Pappus: section area times the length of the path of its centroid.
     let pappus = std::f64::consts::PI * 144.0 * loft.length();
-    assert!((m.regions[0].loft_volume - pappus).abs() / pappus < 1e-6, "{} vs {pappus}", m.regions[0].loft_volume);
+    assert!((m.regions()[0].loft_volume - pappus).abs() / pappus < 1e-6, "{} vs {pappus}", m.regions()[0].loft_volume);
     assert!((mesh.signed_volume() - pappus).abs() / pappus < 1e-3);
 }
 
 #[test]
 fn fold_check_fires_exactly_at_the_radius_of_curvature() {
-    let stack = LayerStack { boundaries: vec![0], regions: vec![Region::Lumen] };
+    let stack = LayerStack::new(vec![0], vec![Region::Lumen]).unwrap();
     let res = Resolution { edge_length: 2.0, segments: Some(32), ..Default::default() };
     // The interpolated half circle's curvature is close to, not exactly, 1/30; ask the
     // centerline for its largest value and test on both sides of it.
-    let cl = arc_loft(30.0, 1.0).centerline;
+    let cl = arc_loft(30.0, 1.0).centerline().clone();
     let (_, kmax) = cl.max_curvature(0.0, cl.length());
     let rho = 1.0 / kmax;
     assert!(build_model(&arc_loft(30.0, rho * 0.98), &stack, &res, &Tolerances::default()).is_ok());
@@ -297,21 +297,21 @@ fn sampled_surface_is_the_nurbs_sweep() {
     let splines: Vec<NurbsCurve> =
         loft.profile_hermites().iter().map(|(_, h)| NurbsCurve::from_hermite(&h.x, &h.y, &h.d).unwrap()).collect();
     let m = build_model(&loft, &RegionSet::Layered.stack(), &Resolution::default(), &Tolerances::default()).unwrap();
-    for (k, &s) in m.rings.iter().enumerate() {
+    for (k, &s) in m.rings().iter().enumerate() {
         // Boundary radii from the B-splines: the outer size minus the thicknesses outside.
         let (cu, cv, outer) = (splines[0].eval_scalar(s), splines[1].eval_scalar(s), splines[2].eval_scalar(s));
         let mut r = [outer; 5];
         for b in (0..4).rev() {
             r[b] = r[b + 1] - splines[3 + b].eval_scalar(s).max(0.0);
         }
-        let f = &m.frames[k];
+        let f = &m.frames()[k];
         let centre = f.origin + cu * f.normal + cv * f.binormal;
         for (b, &rb) in r.iter().enumerate() {
             let circle = NurbsCurve::circle(centre, f.normal, f.binormal, rb);
-            for j in (0..m.segments).step_by(7) {
-                let theta = 2.0 * std::f64::consts::PI * j as f64 / m.segments as f64;
+            for j in (0..m.segments()).step_by(7) {
+                let theta = 2.0 * std::f64::consts::PI * j as f64 / m.segments() as f64;
                 let q = circle.eval(NurbsCurve::circle_param_for_angle(theta));
-                let v = m.positions[m.vid(k, b, j) as usize];
+                let v = m.positions()[m.vid(k, b, j) as usize];
                 assert!((q - v).length() < 1e-9, "ring {k} boundary {b} angle {j}: {q} vs {v}");
             }
         }

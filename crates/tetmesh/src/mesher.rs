@@ -169,8 +169,8 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
             return Err(MeshError::input("bl_count", bl.count, format!("must be at most {MAX_LAYERS}")));
         }
         let total: f64 = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).sum();
-        let r_min = (0..model.rings.len())
-            .flat_map(|k| (0..model.segments).map(move |j| (k, j)))
+        let r_min = (0..model.rings().len())
+            .flat_map(|k| (0..model.segments()).map(move |j| (k, j)))
             .map(|(k, j)| model.radius(k, 0, j))
             .fold(f64::INFINITY, f64::min);
         // Leave at least a fifth of the radius for the core, or its elements get squeezed.
@@ -193,14 +193,14 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
 /// as segments^2 / 5). The error names what asks for most of it: the segments (the core, or
 /// many rings) or the layer counts (the rows).
 fn check_size(opts: &VolumeOptions, model: &Model, nrow: usize, ilt_count: usize) -> Result<(), MeshError> {
-    let (n, nr) = (model.segments as f64, model.rings.len() as f64);
+    let (n, nr) = (model.segments() as f64, model.rings().len() as f64);
     let core = n * n / 5.0;
     let total = nr * (nrow as f64 * n + core);
     if total <= MAX_NODES as f64 {
         return Ok(());
     }
-    let ilt = model.stack.regions.contains(&Region::Ilt);
-    let walls = model.stack.regions.len() - 1 - usize::from(ilt);
+    let ilt = model.stack().regions().contains(&Region::Ilt);
+    let walls = model.stack().regions().len() - 1 - usize::from(ilt);
     // Rows each option adds, against the core's share in rows of `segments` nodes.
     let bl = opts.boundary_layer.map_or(0, |b| b.count);
     let rows = [
@@ -210,15 +210,15 @@ fn check_size(opts: &VolumeOptions, model: &Model, nrow: usize, ilt_count: usize
     ];
     let (field, value, fix) = match rows.iter().max_by_key(|r| r.2) {
         Some((f, v, r, fix)) if *r as f64 > core / n => (*f, v.clone(), *fix),
-        _ => ("segments", model.segments.to_string(), "a model with fewer segments or rings (a larger edge length)"),
+        _ => ("segments", model.segments().to_string(), "a model with fewer segments or rings (a larger edge length)"),
     };
     Err(MeshError::input(
         field,
         value,
         format!(
             "the volume mesh would have about {total:.3e} nodes ({} rings of {nrow} rows of {} nodes and a core disk), more than the limit of {MAX_NODES}; use {fix}",
-            model.rings.len(),
-            model.segments
+            model.rings().len(),
+            model.segments()
         ),
     ))
 }
@@ -239,8 +239,8 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     // 3-5.
     let mut mesh = VolumeMesh { nodes: positions, cells: Vec::new(), faces: Vec::new() };
     let bad = match opts.element {
-        Element::Tet4 | Element::Tet10 => tet_cells(&mut mesh, &template, &nodes, model.rings.len()),
-        Element::Hex8 => hex_cells(&mut mesh, &template, &nodes, model.rings.len())?,
+        Element::Tet4 | Element::Tet10 => tet_cells(&mut mesh, &template, &nodes, model.rings().len()),
+        Element::Hex8 => hex_cells(&mut mesh, &template, &nodes, model.rings().len())?,
     };
     if bad > 0 {
         return Err(MeshError::Inverted { count: bad });
@@ -249,7 +249,7 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
     let mut tri_faces = FaceBlock { kind: FaceKind::Tri3, conn: Vec::new(), face_id: Vec::new() };
     let mut quad_faces = FaceBlock { kind: FaceKind::Quad4, conn: Vec::new(), face_id: Vec::new() };
     tube_faces(loft, model, opts.element, &template, &nodes, &mut tri_faces, &mut quad_faces)?;
-    cap_faces(model.rings.len(), opts.element, &template, &nodes, &mut tri_faces, &mut quad_faces);
+    cap_faces(model.rings().len(), opts.element, &template, &nodes, &mut tri_faces, &mut quad_faces);
     for b in [tri_faces, quad_faces] {
         if !b.face_id.is_empty() {
             mesh.faces.push(b);
@@ -265,9 +265,9 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
 /// Step 1: the template's rows from the core outwards (boundary-layer rows, then each layer's
 /// sublayer rows and its outer boundary), and the thrombus's sublayer count (1 without one).
 fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize), MeshError> {
-    let n = model.segments;
-    let nr = model.rings.len();
-    let regions = &model.stack.regions;
+    let n = model.segments();
+    let nr = model.rings().len();
+    let regions = model.stack().regions();
     let mut rows: Vec<Row> = Vec::new();
     if let Some(bl) = opts.boundary_layer {
         let heights: Vec<f64> = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).collect();
@@ -336,7 +336,7 @@ struct Template {
 
 impl Template {
     fn new(model: &Model, rows: Vec<Row>) -> Result<Template, MeshError> {
-        let n = model.segments;
+        let n = model.segments();
         let nrow = rows.len();
         let cos_sin: Vec<DVec2> = (0..n)
             .map(|j| {
@@ -358,7 +358,7 @@ impl Template {
             tri.push(([t[0], t[1], t[2]], Region::Lumen));
         }
         for r in 0..nrow - 1 {
-            let region = row_region(&rows, r, &model.stack.regions);
+            let region = row_region(&rows, r, model.stack().regions());
             for j in 0..n {
                 let q = [tv(r, j), tv(r, j + 1), tv(r + 1, j + 1), tv(r + 1, j)];
                 quads.push((q, region));
@@ -445,8 +445,8 @@ impl Nodes {
 /// with rows that coincide at a ring merged into the row inside them. Returns the nodes' ids and
 /// their positions.
 fn place_nodes(model: &Model, opts: &VolumeOptions, template: &Template, ilt_count: usize) -> (Nodes, Vec<DVec3>) {
-    let (n, nb, nr) = (model.segments, model.stack.boundaries.len(), model.rings.len());
-    let regions = &model.stack.regions;
+    let (n, nb, nr) = (model.segments(), model.stack().boundaries().len(), model.rings().len());
+    let regions = model.stack().regions();
     let nrow = template.rows.len();
     let ntemplate = template.len();
     let mut ids = vec![0u32; nr * ntemplate];
@@ -491,8 +491,8 @@ fn place_nodes(model: &Model, opts: &VolumeOptions, template: &Template, ilt_cou
                     info[id as usize].2 |= bit;
                 } else {
                     ids[base + template.tv(r, j) as usize] = nodes.len() as u32;
-                    let p = model.ring_centers[k] + rad * template.cos_sin[j];
-                    nodes.push(Loft::to_space(&model.frames[k], p));
+                    let p = model.ring_centers()[k] + rad * template.cos_sin[j];
+                    nodes.push(Loft::to_space(&model.frames()[k], p));
                     info.push((k as u32, j as u32, bit));
                     prev_radius[j] = rad;
                 }
@@ -504,7 +504,7 @@ fn place_nodes(model: &Model, opts: &VolumeOptions, template: &Template, ilt_cou
         for (i, (p, &(j, f))) in template.core_points.iter().zip(&template.core_rays).enumerate() {
             let r_core = (1.0 - f) * core_radius[j] + f * core_radius[(j + 1) % n];
             ids[base + nrow * n + i] = nodes.len() as u32;
-            nodes.push(Loft::to_space(&model.frames[k], model.ring_centers[k] + r_core * *p));
+            nodes.push(Loft::to_space(&model.frames()[k], model.ring_centers()[k] + r_core * *p));
             info.push((k as u32, u32::MAX, 0));
         }
     }
@@ -629,16 +629,16 @@ fn tube_faces(
     tri_faces: &mut FaceBlock,
     quad_faces: &mut FaceBlock,
 ) -> Result<(), MeshError> {
-    let (n, nb, nr) = (model.segments, model.stack.boundaries.len(), model.rings.len());
+    let (n, nb, nr) = (model.segments(), model.stack().boundaries().len(), model.rings().len());
     let node = |k: usize, t: u32| nodes.node(k, t);
-    let tags: Vec<FaceTag> = (0..nb).map(|b| model.stack.boundary_tag(b)).collect::<Result<_, _>>()?;
+    let tags: Vec<FaceTag> = (0..nb).map(|b| model.stack().boundary_tag(b)).collect::<Result<_, _>>()?;
     let boundary_row: Vec<usize> =
         (0..nb).map(|b| template.rows.iter().position(|r| *r == Row::Boundary(b)).unwrap()).collect();
     for b in 0..nb {
         let r = boundary_row[b];
         let rp = if b > 0 { Some(boundary_row[b - 1]) } else { None };
         for k in 0..nr - 1 {
-            let tag = sweep::model::extension_tag(loft, tags[b], model.rings[k], model.rings[k + 1]).id();
+            let tag = sweep::model::extension_tag(loft, tags[b], model.rings()[k], model.rings()[k + 1]).id();
             let quad = |r: usize, j: usize| {
                 let tv = |r, j| template.tv(r, j);
                 [node(k, tv(r, j)), node(k, tv(r, j + 1)), node(k + 1, tv(r, j + 1)), node(k + 1, tv(r, j))]
@@ -775,13 +775,13 @@ fn hex_volume(nodes: &[DVec3], h: &[u32; 8]) -> f64 {
 
 /// Adds mid-edge nodes (VTK Tet10 order: 01, 12, 02, 03, 13, 23) and turns faces into Tri6.
 fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, model: &Model) -> Result<(), MeshError> {
-    let n = model.segments as i64;
+    let n = model.segments() as i64;
     let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
     // Mid-edge nodes moved onto a curved surface, with their straight midpoints.
     let mut curved: Vec<(u32, DVec3)> = Vec::new();
     // Frames at ring midpoints, for edges between neighbouring rings.
-    let mid_s: Vec<f64> = model.rings.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    let mid_frames = loft.centerline.frames(&mid_s, loft.frame_mode).map_err(MeshError::Frames)?;
+    let mid_s: Vec<f64> = model.rings().windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    let mid_frames = loft.centerline().frames(&mid_s, loft.frame_mode()).map_err(MeshError::Frames)?;
     let mut midpoint = |a: u32, b: u32, nodes: &mut Vec<DVec3>| -> u32 {
         let key = (a.min(b), a.max(b));
         if let Some(&m) = mid.get(&key) {
@@ -803,13 +803,13 @@ fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, 
                 let bsel = common.trailing_zeros() as usize;
                 let theta = 2.0 * std::f64::consts::PI * (ja as f64 + 0.5 * dj as f64) / n as f64;
                 let (s, frame) = if ka == kb {
-                    (model.rings[ka as usize], model.frames[ka as usize])
+                    (model.rings()[ka as usize], model.frames()[ka as usize])
                 } else {
                     let k = ka.min(kb) as usize;
                     (mid_s[k], mid_frames[k])
                 };
                 let radius =
-                    model.table.radii(s, (2 * ja as i64 + dj).rem_euclid(2 * n) as usize)[model.stack.boundaries[bsel]];
+                    model.table().radii(s, (2 * ja as i64 + dj).rem_euclid(2 * n) as usize)[model.stack().boundaries()[bsel]];
                 p = Loft::to_space(&frame, loft.center(s) + radius * DVec2::new(theta.cos(), theta.sin()));
             }
         }

@@ -91,6 +91,6 @@ fn a_loft_that_is_not_the_models_is_refused_for_curved_nodes() {
 fn stack_errors_keep_the_sweeps_cause() {
     // A stack whose tags the sweep refuses never gets as far as a model, but the mesher's error
     // type carries the sweep's when it meets one.
-    let e = MeshError::from(LayerStack { boundaries: vec![0, 1], regions: vec![Region::Lumen, Region::Wall] }.boundary_tag(5).unwrap_err());
+    let e = MeshError::from(LayerStack::new(vec![0, 1], vec![Region::Lumen, Region::Wall]).unwrap().boundary_tag(5).unwrap_err());
     assert!(e.is_input() && e.source().is_some());
 }

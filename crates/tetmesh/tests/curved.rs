@@ -85,15 +85,15 @@ fn coarse() -> Resolution {
 /// Every region closed, 2-manifold, outward and free of self-intersections; returns
 /// (region, mesh volume, loft volume) per region.
 fn check_surfaces(m: &Model) -> Vec<(Region, f64, f64)> {
-    (0..m.regions.len())
+    (0..m.regions().len())
         .map(|i| {
-            let region = m.regions[i].region;
+            let region = m.regions()[i].region;
             let (mesh, _) = m.region_mesh(i);
             let stats = check_closed_oriented(&mesh).unwrap_or_else(|e| panic!("{region:?}: {e}"));
             assert_eq!(stats.components, 1, "{region:?}");
             let hits = find_self_intersections(&mesh, 1);
             assert!(hits.is_empty(), "{region:?} self-intersects: {hits:?}");
-            (region, stats.volume, m.regions[i].loft_volume)
+            (region, stats.volume, m.regions()[i].loft_volume)
         })
         .collect()
 }
@@ -103,8 +103,8 @@ fn check_surfaces(m: &Model) -> Vec<(Region, f64, f64)> {
 /// binormal stays +y (the start frame's) all along, through the S's inflection too, where the
 /// Frenet normal flips. Every ring vertex lies in its section plane on its circle.
 fn check_sections(loft: &Loft, m: &Model) {
-    let cl = &loft.centerline;
-    for (k, (f, &s)) in m.frames.iter().zip(&m.rings).enumerate() {
+    let cl = loft.centerline();
+    for (k, (f, &s)) in m.frames().iter().zip(m.rings()).enumerate() {
         assert!((f.origin - cl.point(s)).length() < 1e-9, "ring {k}: origin off the centerline");
         assert!(f.tangent.dot(cl.tangent(s)) > 1.0 - 1e-12, "ring {k}: section not perpendicular to the centerline");
         assert!(f.normal.dot(f.tangent).abs() < 1e-12 && (f.normal.length() - 1.0).abs() < 1e-12);
@@ -113,11 +113,11 @@ fn check_sections(loft: &Loft, m: &Model) {
             "ring {k} at s = {s}: the frame twisted, binormal {:?}",
             f.binormal
         );
-        assert_eq!(m.ring_centers[k], DVec2::ZERO);
-        for b in 0..m.stack.boundaries.len() {
+        assert_eq!(m.ring_centers()[k], DVec2::ZERO);
+        for b in 0..m.stack().boundaries().len() {
             let r = m.radius(k, b, 0);
-            for j in 0..m.segments {
-                let d = m.positions[m.vid(k, b, j) as usize] - f.origin;
+            for j in 0..m.segments() {
+                let d = m.positions()[m.vid(k, b, j) as usize] - f.origin;
                 assert!(d.dot(f.tangent).abs() < 1e-9, "ring {k} boundary {b}: vertex {j} out of the section plane");
                 assert!(
                     (d.length() - r).abs() < 1e-9 * r,
@@ -128,8 +128,8 @@ fn check_sections(loft: &Loft, m: &Model) {
         }
     }
     // Every station is a ring with the given radii.
-    for st in &loft.stations {
-        let k = m.rings.iter().position(|&s| s == st.s).unwrap_or_else(|| panic!("no ring at station {}", st.name));
+    for st in loft.stations() {
+        let k = m.rings().iter().position(|&s| s == st.s).unwrap_or_else(|| panic!("no ring at station {}", st.name));
         for (b, shape) in st.boundaries.iter().enumerate() {
             assert!((m.radius(k, b, 0) - shape.size()).abs() <= 1e-12 * shape.size(), "{} b{b}", st.name);
         }
@@ -153,7 +153,7 @@ fn arch_surfaces_are_closed_and_match_pappus() {
         assert!((mesh_v - pappus).abs() < 1e-3 * pappus, "{region:?}: mesh {mesh_v} vs Pappus {pappus}");
     }
     // The regions tile the outer solid: their volumes add up to the outer wall's.
-    let outer = LayerStack { boundaries: vec![3], regions: vec![Region::Lumen] };
+    let outer = LayerStack::new(vec![3], vec![Region::Lumen]).unwrap();
     let solid = build_model(&loft, &outer, &Resolution::default(), &Tolerances::default()).unwrap();
     let total: f64 = got.iter().map(|g| g.1).sum();
     let want = solid.region_mesh(0).0.signed_volume();
@@ -213,24 +213,24 @@ fn s_curve_surfaces_volumes_and_frames() {
         assert!((mesh_v - want).abs() < 1e-3 * want, "{region:?}: mesh {mesh_v} vs {want}");
     }
     // The thrombus ends before both caps: no caps of its own, knife edges on the lumen wall.
-    let ilt = &m.regions[1];
+    let ilt = &m.regions()[1];
     let mut ids: Vec<u32> = ilt.face_ids.clone();
     ids.sort_unstable();
     ids.dedup();
     assert_eq!(ids, vec![FaceTag::LumenWall.id(), FaceTag::IltWall.id()]);
-    let (s1, s_last) = (loft.stations[1].s, loft.stations[loft.stations.len() - 2].s);
-    let k1 = m.rings.iter().position(|&s| s == s1).unwrap();
-    let k2 = m.rings.iter().position(|&s| s == s_last).unwrap();
-    for k in (0..=k1).chain(k2..m.rings.len()) {
+    let (s1, s_last) = (loft.stations()[1].s, loft.stations()[loft.stations().len() - 2].s);
+    let k1 = m.rings().iter().position(|&s| s == s1).unwrap();
+    let k2 = m.rings().iter().position(|&s| s == s_last).unwrap();
+    for k in (0..=k1).chain(k2..m.rings().len()) {
         assert_eq!(m.vid(k, 0, 0), m.vid(k, 1, 0), "ring {k}: the thrombus must be absent");
     }
     assert!(m.vid(k1 + 1, 0, 0) != m.vid(k1 + 1, 1, 0));
     check_sections(&loft, &m);
     // The rotation-minimising frame does not flip at the inflection, the Frenet normal does:
     // it points along the frame normal in the first bend and against it in the second.
-    let cl = &loft.centerline;
-    let frenet = |k: usize| cl.curvature_normal(m.rings[k]).dot(m.frames[k].normal);
-    let (q1, q3) = (m.rings.len() / 4, 3 * m.rings.len() / 4);
+    let cl = loft.centerline();
+    let frenet = |k: usize| cl.curvature_normal(m.rings()[k]).dot(m.frames()[k].normal);
+    let (q1, q3) = (m.rings().len() / 4, 3 * m.rings().len() / 4);
     assert!(frenet(q1) > 0.999 && frenet(q3) < -0.999, "{} {}", frenet(q1), frenet(q3));
 }
 
@@ -266,7 +266,7 @@ fn fold_check_fires_exactly_where_the_outer_layer_reaches_the_radius_of_curvatur
     // it builds, just outside it is refused. Without legs the maximum is at the ends; with
     // straight legs it is past the junction, inside the centerline.
     for legs in [0, 4] {
-        let cl = arch(ARCH_RADII, legs).0.centerline;
+        let cl = arch(ARCH_RADII, legs).0.centerline().clone();
         let (s_max, k_max) = cl.max_curvature(0.0, cl.length());
         let rho = 1.0 / k_max;
         assert!(rho > 25.0 && rho < 30.0, "legs {legs}: {rho}");
@@ -309,12 +309,12 @@ fn folding_is_real_beyond_the_radius_of_curvature() {
     // The check is not conservative: with it switched off, an outer wall 5% beyond the radius
     // of curvature really folds (the adventitia's surface cuts itself on the inner side of the
     // bend), while one just inside it is a valid solid at the default resolution.
-    let cl = arch(ARCH_RADII, 0).0.centerline;
+    let cl = arch(ARCH_RADII, 0).0.centerline().clone();
     let rho = 1.0 / cl.max_curvature(0.0, cl.length()).1;
     let off = Tolerances { fold_margin: -1e9, ..Default::default() };
     let (loft, stack) = arch([12.0, 12.5, 13.0, 1.05 * rho], 0);
     let m = build_model(&loft, &stack, &coarse(), &off).unwrap();
-    let outer = m.regions.iter().position(|r| r.region == Region::Adventitia).unwrap();
+    let outer = m.regions().iter().position(|r| r.region == Region::Adventitia).unwrap();
     let (mesh, _) = m.region_mesh(outer);
     assert!(!find_self_intersections(&mesh, 1).is_empty(), "a sweep beyond the radius of curvature did not fold");
     let (loft, stack) = arch([12.0, 12.5, 13.0, rho * (1.0 - 1e-5)], 0);
@@ -346,7 +346,7 @@ fn fold_check_sees_a_curvature_peak_between_samples() {
     ];
     let cl = Centerline::interpolate(&pts).unwrap();
     let k_max = cl.max_curvature(0.0, cl.length()).1;
-    let stack = LayerStack { boundaries: vec![0], regions: vec![Region::Lumen] };
+    let stack = LayerStack::new(vec![0], vec![Region::Lumen]).unwrap();
     let got = build_model(&tube(&cl, 1.0015 / k_max), &stack, &Resolution::default(), &Tolerances::default());
     assert!(
         matches!(got, Err(ref e @ SweepError::Fold { .. }) if e.to_string().contains("fold")),
@@ -361,16 +361,16 @@ fn chord_tolerance_bounds_the_deviation_along_a_bend() {
     let m =
         build_model(&loft, &stack, &Resolution { chord_tol: Some(tol), ..Default::default() }, &Tolerances::default())
             .unwrap();
-    let cl = &loft.centerline;
-    let b = stack.boundaries.len() - 1;
+    let cl = loft.centerline();
+    let b = stack.boundaries().len() - 1;
     let mut worst: f64 = 0.0;
-    for k in 0..m.rings.len() - 1 {
-        for j in 0..m.segments {
+    for k in 0..m.rings().len() - 1 {
+        for j in 0..m.segments() {
             let id = |k: usize| m.vid(k, b, j) as usize;
-            let p = 0.5 * (m.positions[id(k)] + m.positions[id(k + 1)]);
+            let p = 0.5 * (m.positions()[id(k)] + m.positions()[id(k + 1)]);
             // Foot of p on the centerline (its section), by Newton steps on (p - C(s)) . T(s).
             let g = |s: f64| (p - cl.point(s)).dot(cl.tangent(s));
-            let mut s = 0.5 * (m.rings[k] + m.rings[k + 1]);
+            let mut s = 0.5 * (m.rings()[k] + m.rings()[k + 1]);
             for _ in 0..20 {
                 let d = (g(s + 1e-6) - g(s - 1e-6)) / 2e-6;
                 s -= g(s) / d;

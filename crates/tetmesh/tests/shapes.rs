@@ -26,14 +26,14 @@ fn tol() -> Tolerances {
 /// Every region closed, 2-manifold, outward, one component, free of self-intersections, and
 /// its mesh volume within `rel` of the exact loft's.
 fn check_surfaces(m: &Model, rel: f64) {
-    for i in 0..m.regions.len() {
-        let region = m.regions[i].region;
+    for i in 0..m.regions().len() {
+        let region = m.regions()[i].region;
         let (mesh, _) = m.region_mesh(i);
         let stats = check_closed_oriented(&mesh).unwrap_or_else(|e| panic!("{region:?}: {e}"));
         assert_eq!(stats.components, 1, "{region:?}");
         let hits = find_self_intersections(&mesh, 1);
         assert!(hits.is_empty(), "{region:?} self-intersects: {hits:?}");
-        let lv = m.regions[i].loft_volume;
+        let lv = m.regions()[i].loft_volume;
         assert!((stats.volume - lv).abs() <= rel * lv, "{region:?}: mesh {} vs loft {lv}", stats.volume);
     }
 }
@@ -41,15 +41,15 @@ fn check_surfaces(m: &Model, rel: f64) {
 /// Every vertex of every ring at a station lies on the station's shape: at the centre plus
 /// r(theta_j) along ray j, in the section plane.
 fn check_rings_on_shapes(loft: &Loft, m: &Model) {
-    let n = m.segments;
-    for st in &loft.stations {
-        let k = m.rings.iter().position(|&s| s == st.s).unwrap_or_else(|| panic!("no ring at {}", st.name));
-        let f = &m.frames[k];
-        for (b, &sb) in m.stack.boundaries.iter().enumerate() {
+    let n = m.segments();
+    for st in loft.stations() {
+        let k = m.rings().iter().position(|&s| s == st.s).unwrap_or_else(|| panic!("no ring at {}", st.name));
+        let f = &m.frames()[k];
+        for (b, &sb) in m.stack().boundaries().iter().enumerate() {
             for j in 0..n {
                 let theta = TAU * j as f64 / n as f64;
                 let want = st.center + st.boundaries[sb].radius_at(theta) * DVec2::new(theta.cos(), theta.sin());
-                let p = m.positions[m.vid(k, b, j) as usize] - f.origin;
+                let p = m.positions()[m.vid(k, b, j) as usize] - f.origin;
                 assert!(p.dot(f.tangent).abs() < 1e-9, "{} b{b} j{j}: off the section plane", st.name);
                 let got = DVec2::new(p.dot(f.normal), p.dot(f.binormal));
                 // A merged vertex sits on the boundary inside, which is at most the zero-thickness
@@ -70,7 +70,7 @@ fn stack(n: usize) -> LayerStack {
         2 => vec![Region::Lumen, Region::Wall],
         _ => vec![Region::Lumen, Region::Ilt, Region::Wall],
     };
-    LayerStack { boundaries: (0..n).collect(), regions }
+    LayerStack::new((0..n).collect(), regions).unwrap()
 }
 
 fn station(name: &str, s: f64, boundaries: Vec<Shape>) -> Station {
@@ -128,8 +128,8 @@ fn ellipse_section_area_is_pi_a_b_to_the_chordal_tolerance() {
         // A straight prism: the lumen's volume is its cap's area times the length, and the
         // exact loft's is pi a b L (the trapezoid rule around is exponentially accurate).
         assert!((lumen.signed_volume() - cap * l).abs() < 1e-9 * cap * l);
-        assert!((m.regions[0].loft_volume - PI * a * b * l).abs() < 1e-9 * PI * a * b * l);
-        let wall_area = (PI * a * b - m.regions[1].loft_volume / l).abs();
+        assert!((m.regions()[0].loft_volume - PI * a * b * l).abs() < 1e-9 * PI * a * b * l);
+        let wall_area = (PI * a * b - m.regions()[1].loft_volume / l).abs();
         assert!(wall_area > 0.0);
     }
     // Second order in the angular step.
@@ -170,8 +170,8 @@ fn fourier_and_contour_sections_sweep_onto_their_shapes() {
     check_rings_on_shapes(&loft, &m);
     // The wall is 1.5 mm thick along every ray, at every ring (thickness interpolates per
     // angle, and a constant is reproduced exactly).
-    for k in 0..m.rings.len() {
-        for j in 0..m.segments {
+    for k in 0..m.rings().len() {
+        for j in 0..m.segments() {
             assert!((m.radius(k, 1, j) - m.radius(k, 0, j) - 1.5).abs() < 1e-12);
         }
     }
@@ -208,9 +208,9 @@ fn a_contour_start_point_and_direction_cannot_twist_the_loft() {
     check_surfaces(&m, 2e-3);
     // Zero twist: vertex j of every ring has the same section-plane coordinates, so every
     // tube edge along the vessel is parallel to the axis.
-    for k in 1..m.rings.len() {
-        for j in 0..m.segments {
-            let (p, q) = (m.positions[m.vid(0, 0, j) as usize], m.positions[m.vid(k, 0, j) as usize]);
+    for k in 1..m.rings().len() {
+        for j in 0..m.segments() {
+            let (p, q) = (m.positions()[m.vid(0, 0, j) as usize], m.positions()[m.vid(k, 0, j) as usize]);
             assert!((p.truncate() - q.truncate()).length() < 1e-12, "ring {k} vertex {j}");
         }
     }
@@ -230,11 +230,11 @@ fn eccentric_thrombus_exists_exactly_where_it_is_thick() {
     let m = build_model(&loft, &stack, &Resolution::default(), &tol()).unwrap();
     check_surfaces(&m, 1e-3);
     check_rings_on_shapes(&loft, &m);
-    let n = m.segments;
+    let n = m.segments();
     let width = 200f64.to_radians();
     // The sac station: the thrombus is 4 c(theta) thick on every ray, zero outside the crescent.
-    let sac = loft.stations.iter().find(|s| s.name == "a5").unwrap();
-    let k5 = m.rings.iter().position(|&s| s == sac.s).unwrap();
+    let sac = loft.stations().iter().find(|s| s.name == "a5").unwrap();
+    let k5 = m.rings().iter().position(|&s| s == sac.s).unwrap();
     let mut absent = 0;
     for j in 0..n {
         let theta = TAU * j as f64 / n as f64;
@@ -246,7 +246,7 @@ fn eccentric_thrombus_exists_exactly_where_it_is_thick() {
     // Absent on the anterior 160 degrees, present on the posterior 200.
     assert!((absent as f64 / n as f64 - 160.0 / 360.0).abs() <= 1.5 / n as f64, "{absent} of {n}");
     // Everywhere: merged exactly where the thickness is zero.
-    for k in 0..m.rings.len() {
+    for k in 0..m.rings().len() {
         for j in 0..n {
             let t = m.radius(k, 1, j) - m.radius(k, 0, j);
             assert_eq!(m.merged(k, 1, j), t <= tol().zero_thickness, "ring {k} ray {j}");
@@ -254,7 +254,7 @@ fn eccentric_thrombus_exists_exactly_where_it_is_thick() {
     }
     // The thrombus's surface: its lumen side is tagged lumen wall, its outer side ilt_wall; it
     // has no caps (it ends before both); where it ends it shares the lumen's vertices.
-    let ilt = m.regions.iter().position(|r| r.region == Region::Ilt).unwrap();
+    let ilt = m.regions().iter().position(|r| r.region == Region::Ilt).unwrap();
     let (mesh, pool) = m.region_mesh(ilt);
     assert_eq!(mesh.face_id_set(), vec![FaceTag::LumenWall.id(), FaceTag::IltWall.id()]);
     let (_, lumen_pool) = m.region_mesh(0);
@@ -264,8 +264,8 @@ fn eccentric_thrombus_exists_exactly_where_it_is_thick() {
     // (anterior), away from the crescent at pi.
     let c: DVec2 = (0..n)
         .map(|j| {
-            let p = m.positions[m.vid(k5, 0, j) as usize] - m.frames[k5].origin;
-            DVec2::new(p.dot(m.frames[k5].normal), p.dot(m.frames[k5].binormal))
+            let p = m.positions()[m.vid(k5, 0, j) as usize] - m.frames()[k5].origin;
+            DVec2::new(p.dot(m.frames()[k5].normal), p.dot(m.frames()[k5].binormal))
         })
         .sum::<DVec2>()
         / n as f64;
@@ -318,7 +318,7 @@ fn an_elliptic_sac_keeps_aneupys_areas() {
     let shape = SacShape { ellipticity: q, ellipse_angle: 0.0, ilt_crescent: None };
     let loft = cases::idealized_shaped(&p, &shape, Interp::Pchip).unwrap();
     let round = cases::idealized(&p, Interp::Pchip).unwrap();
-    for (st, rs) in loft.stations.iter().zip(&round.stations) {
+    for (st, rs) in loft.stations().iter().zip(round.stations()) {
         for (b, (shape, circle)) in st.boundaries.iter().zip(&rs.boundaries).enumerate() {
             if b == 1 {
                 // The non-thrombus boundary has the circle's area exactly.
@@ -327,7 +327,7 @@ fn an_elliptic_sac_keeps_aneupys_areas() {
         }
     }
     // At the sac the axes are r / sqrt(q) along x and r sqrt(q) along y.
-    let a5 = &loft.stations.iter().find(|s| s.name == "a5").unwrap().boundaries[1];
+    let a5 = &loft.stations().iter().find(|s| s.name == "a5").unwrap().boundaries[1];
     assert!((a5.radius_at(0.0) - 12.0 / q.sqrt()).abs() < 1e-12);
     assert!((a5.radius_at(0.5 * PI) - 12.0 * q.sqrt()).abs() < 1e-12);
     assert!(matches!(SacShape { ellipticity: 1.5, ..SacShape::default() }.validate(), Err(SweepError::Input { .. })));
@@ -353,7 +353,7 @@ fn patient_crescent_keeps_the_measured_lumen_area() {
     let mut warnings = Vec::new();
     let (loft, stack) = cases::patient(&input, Interp::Pchip, &tol(), &mut warnings).unwrap();
     let mut crescents = 0;
-    for st in &loft.stations {
+    for st in loft.stations() {
         let x = st.s / 80.0;
         let want = PI * (9.5 + 4.5 * bump(x)).powi(2);
         let lumen = &st.boundaries[0];
@@ -411,7 +411,7 @@ fn elliptic_arch_matches_pappus_and_meshes() {
     // has volume pi a b times the centerline's length (30 pi).
     let l = 30.0 * PI;
     let pappus = PI * 10.0 * 7.0 * l;
-    assert!((m.regions[0].loft_volume - pappus).abs() < 1e-6 * pappus, "{}", m.regions[0].loft_volume);
+    assert!((m.regions()[0].loft_volume - pappus).abs() < 1e-6 * pappus, "{}", m.regions()[0].loft_volume);
     let (lumen, _) = m.region_mesh(0);
     assert!((lumen.signed_volume() - pappus).abs() < 1e-3 * pappus);
     let v = mesh_volume(&loft, &m, &VolumeOptions::default()).unwrap();
@@ -425,7 +425,7 @@ fn the_fold_check_sees_which_way_an_ellipse_points() {
     // only 8 mm when it points out of the plane.
     match elliptic_arch(0.0, 29.0) {
         Err(e @ SweepError::Fold { .. }) => assert!(e.to_string().contains("fold"), "{e}"),
-        other => panic!("expected the fold error, got {:?}", other.map(|m| m.1.segments)),
+        other => panic!("expected the fold error, got {:?}", other.map(|m| m.1.segments())),
     }
     let (_, m) = elliptic_arch(0.5 * PI, 29.0).unwrap();
     check_surfaces(&m, 2e-3);

@@ -107,7 +107,7 @@ fn quadratic_nodes_lie_on_the_swept_surfaces() {
     );
     // Straight-sided corner volumes still add up and are positive.
     let total: f64 = tets(&m).iter().map(|(t, _)| tet_volume(t.map(|i| m.nodes[i as usize]))).sum();
-    let surf: f64 = (0..model.regions.len()).map(|i| model.region_mesh(i).0.signed_volume()).sum();
+    let surf: f64 = (0..model.regions().len()).map(|i| model.region_mesh(i).0.signed_volume()).sum();
     assert!((total - surf).abs() < 1e-9 * surf);
 }
 
@@ -310,28 +310,28 @@ fn flow_extensions_are_straight_constant_tagged_and_conform() {
     )
     .unwrap();
     for (loft, stack) in [(straight, RegionSet::Layered.stack()), (bent, bent_stack)] {
-        let r_in = loft.stations[0].boundaries[0].size();
-        let r_out = loft.stations.last().unwrap().boundaries[0].size();
+        let r_in = loft.stations()[0].boundaries[0].size();
+        let r_out = loft.stations().last().unwrap().boundaries[0].size();
         let ext = loft.extend(5.0, 10.0).unwrap();
-        let (a, b) = ext.vessel.unwrap();
+        let (a, b) = ext.vessel().unwrap();
         // Exact on a straight centerline; on a bent one to the re-interpolated spline's error.
         assert!((a - 10.0 * r_in).abs() < 1e-5 * a, "inlet extension {a} vs 5 diameters");
         assert!((ext.length() - b - 20.0 * r_out).abs() < 1e-5 * b, "outlet extension");
         // Straight (on the line from its start to the joint, to the spline's interpolation
         // error between knots), at the end section's radius.
-        let (p0, pa) = (ext.centerline.point(0.0), ext.centerline.point(a));
+        let (p0, pa) = (ext.centerline().point(0.0), ext.centerline().point(a));
         let dir = (pa - p0).normalize();
         let mut worst: f64 = 0.0;
         for k in 0..=40 {
             let s = a * k as f64 / 40.0;
-            worst = worst.max((ext.centerline.point(s) - p0).cross(dir).length());
+            worst = worst.max((ext.centerline().point(s) - p0).cross(dir).length());
             for bnd in 0..ext.boundary_count() {
                 assert_eq!(ext.radius(s, bnd), ext.radius(0.0, bnd));
             }
         }
         assert!(worst < 0.01 * r_in, "inlet extension bends by {worst} mm");
         let model = build_model(&ext, &stack, &coarse(), &Tolerances::default()).unwrap();
-        for i in 0..model.regions.len() {
+        for i in 0..model.regions().len() {
             aneumesh_core::check_closed_oriented(&model.region_mesh(i).0).unwrap();
         }
         let m = mesh_volume(&ext, &model, &VolumeOptions::default()).unwrap();

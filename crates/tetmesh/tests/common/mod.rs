@@ -45,8 +45,8 @@ pub fn check_tets(model: &Model, m: &VolumeMesh) {
         assert!(v > 0.0, "non-positive tet {t:?} in region {r}: {v}");
         *vol.entry(*r).or_default() += v;
     }
-    assert_eq!(vol.len(), model.regions.len());
-    for (i, reg) in model.regions.iter().enumerate() {
+    assert_eq!(vol.len(), model.regions().len());
+    for (i, reg) in model.regions().iter().enumerate() {
         let want = model.region_mesh(i).0.signed_volume();
         let got = vol[&reg.region.id()];
         assert!((got - want).abs() <= 1e-9 * want, "{:?}: tets {got} vs surface {want}", reg.region);
@@ -133,10 +133,10 @@ pub fn check_hexes(model: &Model, m: &VolumeMesh) {
         assert_eq!(count, want, "face {f:?} tagged {id} is in {count} cells");
     }
     let q = quality(m, &Thresholds::default()).unwrap();
-    assert_eq!(q.len(), model.regions.len());
+    assert_eq!(q.len(), model.regions().len());
     for r in &q {
         assert!(r.min_scaled_jacobian > 0.0 && r.min_volume > 0.0, "region {}: {r:?}", r.region);
-        let i = model.regions.iter().position(|x| x.region.id() == r.region).unwrap();
+        let i = model.regions().iter().position(|x| x.region.id() == r.region).unwrap();
         let surf = model.region_mesh(i).0.signed_volume();
         assert!((r.volume - surf).abs() < 1e-3 * surf, "region {}: cells {} vs surface {surf}", r.region, r.volume);
     }
