@@ -208,7 +208,6 @@ impl Surface<'_> {
         }
         Ok(())
     }
-
 }
 
 /// The triangles of each face tag, tags in ascending id order and triangles in mesh order

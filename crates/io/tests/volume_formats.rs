@@ -8,8 +8,9 @@ mod fixtures;
 
 use aneumesh_core::{CellKind, DVec3, FaceKind, VolumeMesh};
 use aneumesh_io::default_face_name;
-use aneumesh_io::volume::{VolumeError, 
+use aneumesh_io::volume::{
     default_region_name, face_owners, face_vtp, face_vtps, inp, msh22, msh41, validate, vtk_volume, vtu, Names,
+    VolumeError,
 };
 use common::{base64_decode, read_vtp, Values};
 use fixtures::*;
@@ -1051,7 +1052,11 @@ fn writers_refuse_a_face_that_is_not_on_the_mesh() {
 fn msh_refuses_names_readers_would_split() {
     let spaced: &dyn Fn(u32) -> String = &|id| format!("face {id}");
     let names = Names { region: &default_region_name, face: spaced };
-    for e in [msh41(&cube_tets(), &names, false).err(), msh22(&cube_tets(), &names, true).err(), inp(&cube_tets(), &names).err()] {
+    for e in [
+        msh41(&cube_tets(), &names, false).err(),
+        msh22(&cube_tets(), &names, true).err(),
+        inp(&cube_tets(), &names).err(),
+    ] {
         assert!(e.expect("refused").to_string().contains("names must be 1 to 80"));
     }
 }

@@ -317,9 +317,10 @@ fn fill(req: &DescriptorRequest) -> Filled {
                     v,
                     src: Source::Default("the distal neck diameter d_dn, as nothing else determines d_pn".into()),
                 },
-                None => {
-                    Value { v: DEFAULT_D_PN, src: Source::Default(format!("{DEFAULT_D_PN} mm, as nothing determines it")) }
-                }
+                None => Value {
+                    v: DEFAULT_D_PN,
+                    src: Source::Default(format!("{DEFAULT_D_PN} mm, as nothing determines it")),
+                },
             };
             let mut d_pn = Some(p);
             propagate(&chi, &gamma, &mut d_max, &mut l_aaa, &mut d_pn);

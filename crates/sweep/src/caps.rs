@@ -107,7 +107,8 @@ fn check_cap(cap: &CapInput) -> Result<(), CapError> {
     if n < 3 {
         return Err(CapError::TooFewPoints { points: n });
     }
-    let count = |what, got: usize| if got == n { Ok(()) } else { Err(CapError::CountMismatch { what, expected: n, got }) };
+    let count =
+        |what, got: usize| if got == n { Ok(()) } else { Err(CapError::CountMismatch { what, expected: n, got }) };
     count("outer ring vertex ids", cap.outer.1.len())?;
     if let Some((pts, ids)) = cap.inner {
         count("inner ring points", pts.len())?;
@@ -284,14 +285,21 @@ pub fn triangulate_region(region: &RegionInput, first_new_id: u32) -> Option<Cap
         // before it is made; the refinement adds at most as many points as there are then.
         let (lo, hi) = bounding_box(region.points);
         let lattice = ((hi.x - lo.x) / h + 1.0) * ((hi.y - lo.y) / (0.866 * h) + 2.0);
-        if lattice.is_nan() || lattice > MAX_CAP_POINTS as f64 || first_new_id as f64 + 2.0 * (lattice + n as f64) > u32::MAX as f64 {
+        if lattice.is_nan()
+            || lattice > MAX_CAP_POINTS as f64
+            || first_new_id as f64 + 2.0 * (lattice + n as f64) > u32::MAX as f64
+        {
             return None;
         }
     }
     let mut cdt = Cdt::new();
     let mut ids: Vec<u32> = Vec::new();
-    let handles: Vec<FixedVertexHandle> =
-        region.points.iter().zip(region.ids).map(|(p, &id)| insert(&mut cdt, &mut ids, *p, id)).collect::<Option<_>>()?;
+    let handles: Vec<FixedVertexHandle> = region
+        .points
+        .iter()
+        .zip(region.ids)
+        .map(|(p, &id)| insert(&mut cdt, &mut ids, *p, id))
+        .collect::<Option<_>>()?;
     if cdt.num_vertices() != region.points.len() {
         // Two boundary points coincide in the plane.
         return None;
@@ -744,7 +752,10 @@ mod tests {
         assert_eq!(triangulate_cap(&disk((&centre, &ids)), 0).err(), Some(CapError::ZeroSize));
         let (ip, ii) = ring(8, 4.0, 16);
         let annulus = CapInput { center: DVec2::new(1.0, -2.0), outer: (&pts, &ids), inner: Some((&ip, &ii)) };
-        assert!(matches!(triangulate_cap(&annulus, 24), Err(CapError::CountMismatch { what: "inner ring points", .. })));
+        assert!(matches!(
+            triangulate_cap(&annulus, 24),
+            Err(CapError::CountMismatch { what: "inner ring points", .. })
+        ));
         assert!(matches!(triangulate_cap(&disk((&pts, &ids)), u32::MAX - 3), Err(CapError::IdOverflow { .. })));
         // A tiny but non-zero centre offset is below what spade represents; it is inserted as 0.
         let tiny = CapInput { center: DVec2::new(1e-50, 0.0), ..disk((&pts, &ids)) };

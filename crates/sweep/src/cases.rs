@@ -60,13 +60,9 @@ impl RegionSet {
     pub fn stack(self) -> LayerStack {
         use Region::*;
         match self {
-            RegionSet::Layered => {
-                LayerStack::known(vec![0, 1, 2, 3, 4], vec![Lumen, Ilt, Intima, Media, Adventitia])
-            }
+            RegionSet::Layered => LayerStack::known(vec![0, 1, 2, 3, 4], vec![Lumen, Ilt, Intima, Media, Adventitia]),
             RegionSet::Wall => LayerStack::known(vec![0, 1, 4], vec![Lumen, Ilt, Wall]),
-            RegionSet::Aneupy => {
-                LayerStack::known(vec![0, 2, 3, 4], vec![Lumen, IltIntima, Media, Adventitia])
-            }
+            RegionSet::Aneupy => LayerStack::known(vec![0, 2, 3, 4], vec![Lumen, IltIntima, Media, Adventitia]),
         }
     }
 
@@ -505,6 +501,52 @@ fn profile(
     Ok(Profile { s, r })
 }
 
+/// The station at profile row `i` (arc length `si`) from the wall's outer radius and the
+/// lumen area's radius there: the lumen (clipped to the wall's inner radius, in which case the
+/// flag is set; a crescent when the thrombus is eccentric), the wall's inner boundary when a
+/// thickness is given, and the outer wall.
+fn patient_station(p: &PatientInput, i: usize, si: f64, outer: f64, lumen: f64) -> Result<(Station, bool), SweepError> {
+    let inner_wall = match p.wall_thickness {
+        Some(t) => {
+            if t >= outer {
+                return Err(SweepError::input(
+                    "wall_thickness",
+                    t,
+                    format!("must be less than the outer wall radius, which is {outer:.3} mm at arc length {si:.3} mm"),
+                ));
+            }
+            outer - t
+        }
+        None => outer,
+    };
+    let clipped = lumen > inner_wall;
+    let lum = if clipped { inner_wall } else { lumen };
+    let lumen_shape = match p.ilt_crescent {
+        Some((angle, width)) if lum < inner_wall => {
+            let area = std::f64::consts::PI * (inner_wall * inner_wall - lum * lum);
+            // Keep a fifth of the wall radius open at the crescent's centre, so the lumen
+            // stays a well-shaped section.
+            let depth = crescent_depth(inner_wall, area, width).filter(|&d| d <= 0.8 * inner_wall).ok_or_else(|| {
+                SweepError::input(
+                    "ilt_width",
+                    width.to_degrees(),
+                    format!(
+                        "at arc length {si:.3} mm the thrombus area ({area:.3} mm^2 between the wall radius {inner_wall:.3} mm and the lumen area's radius {lum:.3} mm) does not fit in a crescent of this width leaving a fifth of the radius open; widen the crescent"
+                    ),
+                )
+            })?;
+            Shape::Crescent { base: Box::new(Shape::Circle { radius: inner_wall }), depth, angle, width }
+        }
+        _ => Shape::Circle { radius: lum },
+    };
+    let mut boundaries = vec![lumen_shape];
+    if p.wall_thickness.is_some() {
+        boundaries.push(Shape::Circle { radius: inner_wall });
+    }
+    boundaries.push(Shape::Circle { radius: outer });
+    Ok((Station { name: format!("row {}", i + 1), s: si, center: DVec2::ZERO, boundaries }, clipped))
+}
+
 /// Patient mode: the measured outer wall (wall area) is the outermost boundary, an optional
 /// wall of given thickness lies inside it, and the thrombus fills the space between the wall
 /// and the measured lumen. Stations are the union of both profiles' rows.
@@ -544,58 +586,11 @@ pub fn patient(
     let mut clipped = Vec::new();
     let mut stations = Vec::with_capacity(s.len());
     for (i, &si) in s.iter().enumerate() {
-        let outer = wall_f.eval(si);
-        let inner_wall = match p.wall_thickness {
-            Some(t) => {
-                if t >= outer {
-                    return Err(SweepError::input(
-                        "wall_thickness",
-                        t,
-                        format!(
-                            "must be less than the outer wall radius, which is {outer:.3} mm at arc length {si:.3} mm"
-                        ),
-                    ));
-                }
-                outer - t
-            }
-            None => outer,
-        };
-        let mut lum = lumen_f.eval(si);
-        if lum > inner_wall {
+        let (station, was_clipped) = patient_station(p, i, si, wall_f.eval(si), lumen_f.eval(si))?;
+        if was_clipped {
             clipped.push(si);
-            lum = inner_wall;
         }
-        let lumen_shape = match p.ilt_crescent {
-            Some((angle, width)) if lum < inner_wall => {
-                let area = std::f64::consts::PI * (inner_wall * inner_wall - lum * lum);
-                // Keep a fifth of the wall radius open at the crescent's centre, so the lumen
-                // stays a well-shaped section.
-                let depth = crescent_depth(inner_wall, area, width).filter(|&d| d <= 0.8 * inner_wall).ok_or_else(|| {
-                    SweepError::input(
-                        "ilt_width",
-                        width.to_degrees(),
-                        format!(
-                            "at arc length {si:.3} mm the thrombus area ({area:.3} mm^2 between the wall radius {inner_wall:.3} mm and the lumen area's radius {lum:.3} mm) does not fit in a crescent of this width leaving a fifth of the radius open; widen the crescent"
-                        ),
-                    )
-                })?;
-                Shape::Crescent { base: Box::new(Shape::Circle { radius: inner_wall }), depth, angle, width }
-            }
-            _ => Shape::Circle { radius: lum },
-        };
-        let mut b = vec![lum];
-        if p.wall_thickness.is_some() {
-            b.push(inner_wall);
-        }
-        b.push(outer);
-        stations.push(Station {
-            name: format!("row {}", i + 1),
-            s: si,
-            center: DVec2::ZERO,
-            boundaries: std::iter::once(lumen_shape)
-                .chain(b.into_iter().skip(1).map(|radius| Shape::Circle { radius }))
-                .collect(),
-        });
+        stations.push(station);
     }
     if !clipped.is_empty() {
         warnings.push(format!(

@@ -339,7 +339,10 @@ mod tests {
         let e = Hermite::new(&[0.0, 1.0, 1.0], &[0.0; 3], Interp::C2).unwrap_err();
         assert_eq!(e, InterpError::NotIncreasing { index: 2, previous: 1.0, knot: 1.0 });
         assert!(e.to_string().contains("strictly increasing"), "{e}");
-        assert!(matches!(Hermite::new(&[0.0, f64::NAN], &[0.0; 2], k), Err(InterpError::NonFinite { what: "knot", .. })));
+        assert!(matches!(
+            Hermite::new(&[0.0, f64::NAN], &[0.0; 2], k),
+            Err(InterpError::NonFinite { what: "knot", .. })
+        ));
         assert!(matches!(
             Hermite::new(&[0.0, 1.0], &[0.0, f64::INFINITY], k),
             Err(InterpError::NonFinite { what: "values", index: 1, .. })

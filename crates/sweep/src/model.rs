@@ -506,7 +506,11 @@ fn check_model_size(
 /// Checks `res` and `stack` (against `loft`) first, and refuses a grid larger than
 /// `MAX_SEGMENTS` around or `MAX_VERTICES` in all, estimated before anything of that size
 /// is allocated; the error names the resolution field that asks for it.
-pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(usize, Vec<f64>, AngleTable), SweepError> {
+pub fn grid_size(
+    loft: &Loft,
+    stack: &LayerStack,
+    res: &Resolution,
+) -> Result<(usize, Vec<f64>, AngleTable), SweepError> {
     res.validate()?;
     stack.validate(loft)?;
     let outer = stack.boundaries[stack.boundaries.len() - 1];
@@ -532,7 +536,8 @@ pub fn grid_size(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<(u
     let mut straight = Cause::new("edge_length", short(res.edge_length), "use a larger edge_length");
     if let Some(a) = res.max_aspect {
         let inner = stack.boundaries[0];
-        let r_min = loft.stations().iter().map(|st| st.boundaries[inner].radius_range().0).fold(f64::INFINITY, f64::min);
+        let r_min =
+            loft.stations().iter().map(|st| st.boundaries[inner].radius_range().0).fold(f64::INFINITY, f64::min);
         let by_aspect = a * 2.0 * std::f64::consts::PI * r_min / n as f64;
         if by_aspect < h_max {
             straight = Cause::new("max_aspect", short(a), "use a larger max_aspect");
@@ -726,7 +731,14 @@ struct Grid<'a> {
 }
 
 impl<'a> Grid<'a> {
-    fn new(stack: &LayerStack, res: &Resolution, tol: &Tolerances, n: usize, rings: &'a [f64], radii: &'a [f64]) -> Self {
+    fn new(
+        stack: &LayerStack,
+        res: &Resolution,
+        tol: &Tolerances,
+        n: usize,
+        rings: &'a [f64],
+        radii: &'a [f64],
+    ) -> Self {
         let limit = stack
             .regions
             .iter()
@@ -1143,6 +1155,48 @@ fn loft_region_volumes(
     table: &AngleTable,
     rings: &[f64],
 ) -> Result<Vec<f64>, SweepError> {
+    let (s, w) = gauss_points(rings);
+    let frames = loft.centerline().frames(&s, loft.frame_mode()).map_err(SweepError::Frames)?;
+    let nb = stack.boundaries.len();
+    // The grid's rays (the table's even angles): the trapezoid rule on them is already far
+    // inside the mesh's own chordal error.
+    let m = table.angles() / 2;
+    let cs: Vec<DVec2> = (0..m)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / m as f64;
+            DVec2::new(a.cos(), a.sin())
+        })
+        .collect();
+    // Per quadrature point, each region's share, summed into the region volumes in point
+    // order (so the sums do not depend on the thread count).
+    let parts: Vec<Vec<f64>> = (0..s.len())
+        .into_par_iter()
+        .map(|i| {
+            let (area, moment) = section_moments(loft, stack, table, &cs, s[i]);
+            let rate = SweepRate::at(loft, &frames[i], s[i]);
+            (0..nb)
+                .map(|ri| {
+                    let (a, mo) = if ri == 0 {
+                        (area[0], moment[0])
+                    } else {
+                        (area[ri] - area[ri - 1], moment[ri] - moment[ri - 1])
+                    };
+                    w[i] * (a * rate.dz - rate.kappa_dot(mo))
+                })
+                .collect()
+        })
+        .collect();
+    let mut v = vec![0.0; nb];
+    for p in parts {
+        for (ri, x) in p.into_iter().enumerate() {
+            v[ri] += x;
+        }
+    }
+    Ok(v)
+}
+
+/// Five-point Gauss-Legendre points and weights on every ring interval.
+fn gauss_points(rings: &[f64]) -> (Vec<f64>, Vec<f64>) {
     const GX: [f64; 5] =
         [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
     const GW: [f64; 5] = [
@@ -1161,88 +1215,78 @@ fn loft_region_volumes(
             w.push(h * GW[i]);
         }
     }
-    let frames = loft
-        .centerline()
-        .frames(&s, loft.frame_mode())
-        .map_err(SweepError::Frames)?;
+    (s, w)
+}
+
+/// Each selected boundary's section area at arc length `si` and its first moment about the
+/// centerline point: exact for circles, by the trapezoid rule on the rays `cs` otherwise.
+fn section_moments(
+    loft: &Loft,
+    stack: &LayerStack,
+    table: &AngleTable,
+    cs: &[DVec2],
+    si: f64,
+) -> (Vec<f64>, Vec<DVec2>) {
     let nb = stack.boundaries.len();
     let lb = loft.boundary_count();
-    // The grid's rays (the table's even angles): the trapezoid rule on them is already far
-    // inside the mesh's own chordal error.
-    let m = table.angles() / 2;
-    let cs: Vec<DVec2> = (0..m)
-        .map(|j| {
-            let a = std::f64::consts::TAU * j as f64 / m as f64;
-            DVec2::new(a.cos(), a.sin())
-        })
-        .collect();
-    // Per quadrature point, each selected boundary's section area and first moment about the
-    // centerline point, summed into the region volumes.
-    let parts: Vec<Vec<f64>> = (0..s.len())
-        .into_par_iter()
-        .map(|i| {
-            let si = s[i];
-            let c = loft.center(si);
-            let mut area = vec![0.0; nb];
-            let mut moment = vec![DVec2::ZERO; nb];
-            let mut ring = Vec::new();
-            if table.is_round() {
-                let radii = table.radii(si, 0);
-                for b in 0..nb {
-                    area[b] = std::f64::consts::PI * radii[stack.boundaries[b]].powi(2);
-                    moment[b] = c * area[b];
-                }
-            } else {
-                let h = std::f64::consts::TAU / m as f64;
-                table.ring(si, 2, &mut ring);
-                for (j, u) in cs.iter().enumerate() {
-                    for b in 0..nb {
-                        let r = ring[j * lb + stack.boundaries[b]];
-                        area[b] += 0.5 * h * r * r;
-                        moment[b] += (h * r * r * r / 3.0) * *u;
-                    }
-                }
-                for b in 0..nb {
-                    moment[b] += c * area[b];
-                }
+    let c = loft.center(si);
+    let mut area = vec![0.0; nb];
+    let mut moment = vec![DVec2::ZERO; nb];
+    if table.is_round() {
+        let radii = table.radii(si, 0);
+        for b in 0..nb {
+            area[b] = std::f64::consts::PI * radii[stack.boundaries[b]].powi(2);
+            moment[b] = c * area[b];
+        }
+    } else {
+        let mut ring = Vec::new();
+        let h = std::f64::consts::TAU / cs.len() as f64;
+        table.ring(si, 2, &mut ring);
+        for (j, u) in cs.iter().enumerate() {
+            for b in 0..nb {
+                let r = ring[j * lb + stack.boundaries[b]];
+                area[b] += 0.5 * h * r * r;
+                moment[b] += (h * r * r * r / 3.0) * *u;
             }
-            let kappa_dot = |mb: DVec2| -> f64 {
-                match loft.frame_mode() {
-                    FrameMode::FixedZ => 0.0,
-                    FrameMode::RotationMinimising => {
-                        let kappa = loft.centerline().curvature(si);
-                        if kappa > 0.0 {
-                            let nc = loft.centerline().curvature_normal(si);
-                            kappa * (mb.x * nc.dot(frames[i].normal) + mb.y * nc.dot(frames[i].binormal))
-                        } else {
-                            0.0
-                        }
-                    }
-                }
-            };
-            let dz = match loft.frame_mode() {
-                FrameMode::FixedZ => loft.centerline().tangent(si).z,
-                FrameMode::RotationMinimising => 1.0,
-            };
-            (0..nb)
-                .map(|ri| {
-                    let (a, mo) = if ri == 0 {
-                        (area[0], moment[0])
-                    } else {
-                        (area[ri] - area[ri - 1], moment[ri] - moment[ri - 1])
-                    };
-                    w[i] * (a * dz - kappa_dot(mo))
-                })
-                .collect()
-        })
-        .collect();
-    let mut v = vec![0.0; nb];
-    for p in parts {
-        for (ri, x) in p.into_iter().enumerate() {
-            v[ri] += x;
+        }
+        for b in 0..nb {
+            moment[b] += c * area[b];
         }
     }
-    Ok(v)
+    (area, moment)
+}
+
+/// The rate at which section planes sweep volume at one arc length: a section of area A and
+/// first moment m sweeps A dz - kappa (m . n_c) per unit arc length.
+struct SweepRate {
+    /// dz/ds for horizontal sections, 1 for perpendicular ones.
+    dz: f64,
+    /// The curvature and the curvature normal in the section frame's (normal, binormal)
+    /// coordinates, for perpendicular sections on a bend.
+    bend: Option<(f64, DVec2)>,
+}
+
+impl SweepRate {
+    fn at(loft: &Loft, frame: &Frame, si: f64) -> SweepRate {
+        match loft.frame_mode() {
+            FrameMode::FixedZ => SweepRate { dz: loft.centerline().tangent(si).z, bend: None },
+            FrameMode::RotationMinimising => {
+                let kappa = loft.centerline().curvature(si);
+                let bend = (kappa > 0.0).then(|| {
+                    let nc = loft.centerline().curvature_normal(si);
+                    (kappa, DVec2::new(nc.dot(frame.normal), nc.dot(frame.binormal)))
+                });
+                SweepRate { dz: 1.0, bend }
+            }
+        }
+    }
+
+    fn kappa_dot(&self, mb: DVec2) -> f64 {
+        match self.bend {
+            Some((kappa, n)) => kappa * (mb.x * n.x + mb.y * n.y),
+            None => 0.0,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -77,7 +77,9 @@ impl NurbsCurve {
         if self.knots.len() != n + p + 1 {
             return Err(CurveError::KnotCount { knots: self.knots.len(), control: n, degree: p });
         }
-        if let Some(index) = (0..self.knots.len()).find(|&i| !self.knots[i].is_finite() || (i > 0 && self.knots[i] < self.knots[i - 1])) {
+        if let Some(index) =
+            (0..self.knots.len()).find(|&i| !self.knots[i].is_finite() || (i > 0 && self.knots[i] < self.knots[i - 1]))
+        {
             return Err(CurveError::Knot { index });
         }
         if self.knots[p] >= self.knots[n] {

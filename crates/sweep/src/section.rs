@@ -325,8 +325,13 @@ mod tests {
         let empty = Shape::Contour { points: vec![], angles: vec![] };
         assert!(empty.radius_at(1.0).is_nan());
         assert!(empty.defect().unwrap().contains("at least 3"));
-        let sq = Shape::contour(&[DVec2::new(1.0, 1.0), DVec2::new(-1.0, 1.0), DVec2::new(-1.0, -1.0), DVec2::new(1.0, -1.0)])
-            .unwrap();
+        let sq = Shape::contour(&[
+            DVec2::new(1.0, 1.0),
+            DVec2::new(-1.0, 1.0),
+            DVec2::new(-1.0, -1.0),
+            DVec2::new(1.0, -1.0),
+        ])
+        .unwrap();
         assert_eq!(sq.defect(), None);
         let Shape::Contour { points, mut angles } = sq.clone() else { panic!() };
         angles.pop();

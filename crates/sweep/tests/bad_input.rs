@@ -114,12 +114,23 @@ fn absurd_flow_extensions_are_refused() {
 #[test]
 fn hand_made_contours_are_refused_by_the_loft() {
     let cl = Centerline::straight(DVec3::ZERO, DVec3::new(0.0, 0.0, 10.0)).unwrap();
-    let st = |s: f64, shape: Shape| Station { name: format!("at {s}"), s, center: DVec2::ZERO, boundaries: vec![shape] };
+    let st =
+        |s: f64, shape: Shape| Station { name: format!("at {s}"), s, center: DVec2::ZERO, boundaries: vec![shape] };
     let broken = Shape::Contour { points: vec![DVec2::X, DVec2::Y], angles: vec![0.0] };
-    let r = Loft::new(cl.clone(), FrameMode::RotationMinimising, vec![st(0.0, broken), st(10.0, circles(&[1.0]).remove(0))], Interp::Pchip);
+    let r = Loft::new(
+        cl.clone(),
+        FrameMode::RotationMinimising,
+        vec![st(0.0, broken), st(10.0, circles(&[1.0]).remove(0))],
+        Interp::Pchip,
+    );
     input_error(r, "at 0.radii[0]", &["contour"]);
     let wrapped = Shape::Offset { base: Box::new(Shape::Contour { points: vec![], angles: vec![] }), by: 1.0 };
-    let r = Loft::new(cl, FrameMode::RotationMinimising, vec![st(0.0, circles(&[1.0]).remove(0)), st(10.0, wrapped)], Interp::Pchip);
+    let r = Loft::new(
+        cl,
+        FrameMode::RotationMinimising,
+        vec![st(0.0, circles(&[1.0]).remove(0)), st(10.0, wrapped)],
+        Interp::Pchip,
+    );
     input_error(r, "at 10.radii[0]", &["at least 3"]);
 }
 

@@ -33,12 +33,12 @@
 //!    layer boundary (both ends on it, neighbours on the grid) gets its node on the exact swept
 //!    surface at the middle of its (arc length, angle) span, others at the straight midpoint.
 
+use crate::error::MeshError;
 use aneumesh_core::volume::tet_volume;
 use aneumesh_core::{CellBlock, CellKind, FaceBlock, FaceKind, FaceTag, Region, VolumeMesh};
 use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use sweep::caps::{triangulate_cap, CapInput};
-use crate::error::MeshError;
 use sweep::{Loft, Model};
 
 /// Which elements to build.
@@ -563,7 +563,8 @@ fn hex_cells(mesh: &mut VolumeMesh, template: &Template, nodes: &Nodes, nr: usiz
     let mut wedge = CellBlock { kind: CellKind::Wedge6, conn: Vec::new(), region: Vec::new() };
     for k in 0..nr - 1 {
         for (t, region) in template.tri.iter().take(template.core_tris) {
-            let w = [node(k, t[0]), node(k, t[1]), node(k, t[2]), node(k + 1, t[0]), node(k + 1, t[1]), node(k + 1, t[2])];
+            let w =
+                [node(k, t[0]), node(k, t[1]), node(k, t[2]), node(k + 1, t[0]), node(k + 1, t[1]), node(k + 1, t[2])];
             push_wedge(&mut wedge, &mesh.nodes, w, region.id(), &mut bad);
         }
         for (q, region) in &template.quads {
@@ -588,13 +589,9 @@ fn hex_cells(mesh: &mut VolumeMesh, template: &Template, nodes: &Nodes, nr: usiz
                     region.id(),
                     &mut bad,
                 ),
-                (false, true) => push_wedge(
-                    &mut wedge,
-                    &mesh.nodes,
-                    [top[0], b[0], b[3], top[1], b[1], b[2]],
-                    region.id(),
-                    &mut bad,
-                ),
+                (false, true) => {
+                    push_wedge(&mut wedge, &mesh.nodes, [top[0], b[0], b[3], top[1], b[1], b[2]], region.id(), &mut bad)
+                }
                 (false, false) => {
                     let mut h = [b[0], b[1], b[2], b[3], top[0], top[1], top[2], top[3]];
                     if hex_volume(&mesh.nodes, &h) < 0.0 {
@@ -774,7 +771,12 @@ fn hex_volume(nodes: &[DVec3], h: &[u32; 8]) -> f64 {
 }
 
 /// Adds mid-edge nodes (VTK Tet10 order: 01, 12, 02, 03, 13, 23) and turns faces into Tri6.
-fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, model: &Model) -> Result<(), MeshError> {
+fn make_quadratic(
+    mesh: &mut VolumeMesh,
+    info: &[(u32, u32, u32)],
+    loft: &Loft,
+    model: &Model,
+) -> Result<(), MeshError> {
     let n = model.segments() as i64;
     let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
     // Mid-edge nodes moved onto a curved surface, with their straight midpoints.
@@ -808,8 +810,8 @@ fn make_quadratic(mesh: &mut VolumeMesh, info: &[(u32, u32, u32)], loft: &Loft, 
                     let k = ka.min(kb) as usize;
                     (mid_s[k], mid_frames[k])
                 };
-                let radius =
-                    model.table().radii(s, (2 * ja as i64 + dj).rem_euclid(2 * n) as usize)[model.stack().boundaries()[bsel]];
+                let radius = model.table().radii(s, (2 * ja as i64 + dj).rem_euclid(2 * n) as usize)
+                    [model.stack().boundaries()[bsel]];
                 p = Loft::to_space(&frame, loft.center(s) + radius * DVec2::new(theta.cos(), theta.sin()));
             }
         }

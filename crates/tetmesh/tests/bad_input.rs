@@ -49,7 +49,11 @@ fn layer_counts_and_edge_length_are_bounded() {
     let bl = BoundaryLayer { first_height: 1e-3, growth: 1.0, count: usize::MAX };
     input_error(mesh_volume(&loft, &model, &VolumeOptions { boundary_layer: Some(bl), ..o }), "bl_count", &[&limit]);
     input_error(mesh_volume(&loft, &model, &VolumeOptions { edge_length: 0.0, ..o }), "edge_length", &["positive"]);
-    input_error(mesh_volume(&loft, &model, &VolumeOptions { edge_length: f64::NAN, ..o }), "edge_length", &["positive"]);
+    input_error(
+        mesh_volume(&loft, &model, &VolumeOptions { edge_length: f64::NAN, ..o }),
+        "edge_length",
+        &["positive"],
+    );
     // A positive but tiny edge length asks for millions of elements through the 4 mm thrombus.
     input_error(
         mesh_volume(&loft, &model, &VolumeOptions { edge_length: 1e-9, ..o }),
@@ -75,7 +79,12 @@ fn a_loft_that_is_not_the_models_is_refused_for_curved_nodes() {
     // way between the rings, which the short centerline does not have.
     let (_, model) = thrombus_case(&coarse());
     let cl = Centerline::straight(DVec3::ZERO, DVec3::new(0.0, 0.0, 10.0)).unwrap();
-    let st = |s: f64| Station { name: format!("{s}"), s, center: DVec2::ZERO, boundaries: circles(&[5.0, 5.0, 6.0, 7.0, 8.0]) };
+    let st = |s: f64| Station {
+        name: format!("{s}"),
+        s,
+        center: DVec2::ZERO,
+        boundaries: circles(&[5.0, 5.0, 6.0, 7.0, 8.0]),
+    };
     let short = Loft::new(cl, FrameMode::RotationMinimising, vec![st(0.0), st(10.0)], Interp::Pchip).unwrap();
     match mesh_volume(&short, &model, &VolumeOptions { element: Element::Tet10, ..Default::default() }) {
         Err(e @ MeshError::Frames(_)) => {
@@ -91,6 +100,8 @@ fn a_loft_that_is_not_the_models_is_refused_for_curved_nodes() {
 fn stack_errors_keep_the_sweeps_cause() {
     // A stack whose tags the sweep refuses never gets as far as a model, but the mesher's error
     // type carries the sweep's when it meets one.
-    let e = MeshError::from(LayerStack::new(vec![0, 1], vec![Region::Lumen, Region::Wall]).unwrap().boundary_tag(5).unwrap_err());
+    let e = MeshError::from(
+        LayerStack::new(vec![0, 1], vec![Region::Lumen, Region::Wall]).unwrap().boundary_tag(5).unwrap_err(),
+    );
     assert!(e.is_input() && e.source().is_some());
 }

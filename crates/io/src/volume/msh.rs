@@ -239,15 +239,20 @@ type Entity = (i32, u32);
 pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    let groups = groups(m);
-    let regions = m.region_ids();
-    let faces = m.face_ids();
     let mut out = Out::new(binary, 256 + 64 * m.nodes.len() + 48 * m.cell_count());
-
     out.mesh_format("4.1");
     out.physical_names(m, names);
+    entities41(&mut out, m);
+    nodes41(&mut out, m);
+    elements41(&mut out, m);
+    Ok(out.buf)
+}
 
-    // Bounding boxes of the entities: of the nodes of their elements (one pass over both).
+/// `$Entities` of MSH 4.1: a discrete surface per face id, a discrete volume per region id,
+/// each with the bounding box of its elements' nodes (one pass over both).
+fn entities41(out: &mut Out, m: &VolumeMesh) {
+    let regions = m.region_ids();
+    let faces = m.face_ids();
     let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     let mut face_box = vec![empty; faces.len()];
     let mut region_box = vec![empty; regions.len()];
@@ -257,16 +262,19 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
             bx.1 = bx.1.max(m.nodes[v as usize]);
         }
     };
+    // The id lists hold every id of the mesh, so the searches find them all.
     for b in &m.faces {
         for (f, id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
-            let i = faces.binary_search(id).expect("face_ids() lists every id");
-            grow(&mut face_box[i], f);
+            if let Ok(i) = faces.binary_search(id) {
+                grow(&mut face_box[i], f);
+            }
         }
     }
     for b in &m.cells {
         for (c, id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
-            let i = regions.binary_search(id).expect("region_ids() lists every id");
-            grow(&mut region_box[i], c);
+            if let Ok(i) = regions.binary_search(id) {
+                grow(&mut region_box[i], c);
+            }
         }
     }
     out.text("$Entities\n");
@@ -287,9 +295,13 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
         }
     }
     out.end_section("$EndEntities");
+}
 
-    // Node classification: (dimension, entity tag) per node; dimension 3 sorts after 2, so the
-    // blocks come out surfaces first, as the elements do.
+/// Node classification: (dimension, entity tag) per node, the volume of the lowest region id
+/// among the cells that use it, else the surface of the lowest face id using it, else the
+/// lowest region's volume; dimension 3 sorts after 2, so the blocks come out surfaces first, as
+/// the elements do. Returns (entity, node) pairs sorted by entity, then node.
+fn classify_nodes(m: &VolumeMesh) -> Vec<(Entity, u32)> {
     let mut entity: Vec<Option<Entity>> = vec![None; m.nodes.len()];
     for b in &m.cells {
         for (c, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
@@ -312,10 +324,16 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
         }
     }
     // check_structure guarantees a cell, hence a region.
-    let fallback = (3, regions[0]);
+    let fallback = (3, m.region_ids()[0]);
     let mut by_entity: Vec<(Entity, u32)> =
         entity.iter().enumerate().map(|(v, e)| (e.unwrap_or(fallback), v as u32)).collect();
     by_entity.sort_unstable();
+    by_entity
+}
+
+/// `$Nodes` of MSH 4.1: one block per entity of `classify_nodes`, node tags then coordinates.
+fn nodes41(out: &mut Out, m: &VolumeMesh) {
+    let by_entity = classify_nodes(m);
     let mut blocks: Vec<(Entity, &[(Entity, u32)])> = Vec::new();
     let mut rest = &by_entity[..];
     while let Some(&(e, _)) = rest.first() {
@@ -323,7 +341,6 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
         blocks.push((e, &rest[..len]));
         rest = &rest[len..];
     }
-
     let n = m.nodes.len() as u64;
     out.text("$Nodes\n");
     out.size(blocks.len() as u64);
@@ -349,7 +366,11 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
         }
     }
     out.end_section("$EndNodes");
+}
 
+/// `$Elements` of MSH 4.1: one block per (entity, element type) of `groups`.
+fn elements41(out: &mut Out, m: &VolumeMesh) {
+    let groups = groups(m);
     let total: usize = groups.iter().map(|g| g.1).sum();
     out.text("$Elements\n");
     out.size(groups.len() as u64);
@@ -372,7 +393,6 @@ pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
         });
     }
     out.end_section("$EndElements");
-    Ok(out.buf)
 }
 
 /// Gmsh MSH 2.2, ASCII (`binary == false`) or binary, the version MFEM and gmshToFoam read.
