@@ -217,9 +217,9 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     let mut out = OutputSet::new();
     let mut region_files = Vec::new();
     let mut surfaces = Vec::new();
-    for i in 0..model.regions.len() {
+    for i in 0..model.regions().len() {
         let (mesh, pool_ids) = model.region_mesh(i);
-        let region = model.regions[i].region;
+        let region = model.regions()[i].region;
         let name = case.names.file_name(region);
         let gids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
         let surface = Surface { name, mesh: &mesh, global_node_ids: &gids, face_name: &face_name };

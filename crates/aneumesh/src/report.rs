@@ -370,7 +370,7 @@ pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
         .iter()
         .enumerate()
         .map(|(i, mesh)| {
-            let r = &model.regions[i];
+            let r = &model.regions()[i];
             let volume = mesh.signed_volume();
             RegionReport {
                 name: case.names.file_name(r.region).to_string(),
@@ -402,20 +402,20 @@ pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
         inputs: case.inputs.clone(),
         resolution: ResolutionReport {
             edge_length: m.res.edge_length,
-            segments: Some(model.segments),
-            rings: Some(model.rings.len()),
+            segments: Some(model.segments()),
+            rings: Some(model.rings().len()),
             chord_tol: m.res.chord_tol,
-            interpolation: format!("{:?}", case.loft.interp).to_lowercase(),
+            interpolation: format!("{:?}", case.loft.interp()).to_lowercase(),
             formats: m.formats.iter().map(|f| f.to_string()).collect(),
         },
         total_volume: m.meshes.iter().map(|x| x.signed_volume()).sum(),
         regions,
-        vertices_shared_pool: model.positions.len(),
+        vertices_shared_pool: model.positions().len(),
         descriptors: Some(descriptors(model)),
         layers: Some(layers(model)),
         profile: Some(profile(model)),
         loft: Some(loft_section(case, model)),
-        flow_extensions: Some(case.loft.vessel.map(|(a, b)| FlowExtensions {
+        flow_extensions: Some(case.loft.vessel().map(|(a, b)| FlowExtensions {
             vessel_arc_lengths: [a, b],
             inlet_length: a,
             outlet_length: case.loft.length() - b,
@@ -452,21 +452,21 @@ fn descriptors(model: &Model) -> Descriptors {
 }
 
 fn layers(model: &Model) -> Vec<LayerReport> {
-    let nb = model.stack.boundaries.len();
+    let nb = model.stack().boundaries().len();
     (1..nb)
         .map(|b| {
             // Thickness on every grid ray (one per ring for a round model); a ring counts as
             // having the layer when any of its rays does.
-            let rays = if model.is_round() { 1 } else { model.segments };
+            let rays = if model.is_round() { 1 } else { model.segments() };
             let t = |k: usize, j: usize| model.radius(k, b, j) - model.radius(k, b - 1, j);
-            let present: Vec<f64> = (0..model.rings.len())
+            let present: Vec<f64> = (0..model.rings().len())
                 .flat_map(|k| (0..rays).map(move |j| (k, j)))
                 .map(|(k, j)| t(k, j))
                 .filter(|&x| x > 0.0)
                 .collect();
-            let rings_with = (0..model.rings.len()).filter(|&k| (0..rays).any(|j| t(k, j) > 0.0)).count();
+            let rings_with = (0..model.rings().len()).filter(|&k| (0..rays).any(|j| t(k, j) > 0.0)).count();
             LayerReport {
-                region: model.stack.regions[b].name().to_string(),
+                region: model.stack().regions()[b].name().to_string(),
                 min_thickness: present.iter().copied().fold(f64::INFINITY, f64::min).min(f64::MAX),
                 max_thickness: present.iter().copied().fold(0.0, f64::max),
                 present_on_rings: rings_with,
@@ -476,11 +476,11 @@ fn layers(model: &Model) -> Vec<LayerReport> {
 }
 
 fn profile(model: &Model) -> ProfileReport {
-    let nb = model.stack.boundaries.len();
+    let nb = model.stack().boundaries().len();
     ProfileReport {
-        arc_length: model.rings.clone(),
-        boundaries: (0..nb).map(|b| model.stack.boundary_tag(b).map(|t| t.name()).unwrap_or_default()).collect(),
-        radii: (0..nb).map(|b| (0..model.rings.len()).map(|k| model.equivalent_radius(k, b)).collect()).collect(),
+        arc_length: model.rings().to_vec(),
+        boundaries: (0..nb).map(|b| model.stack().boundary_tag(b).map(|t| t.name()).unwrap_or_default()).collect(),
+        radii: (0..nb).map(|b| (0..model.rings().len()).map(|k| model.equivalent_radius(k, b)).collect()).collect(),
         radii_are: if model.is_round() {
             "radii"
         } else {
@@ -565,9 +565,9 @@ fn loft_section(case: &Case, model: &Model) -> LoftReport {
     // The interpolants of those rays, built once (the table's angle j is 2 pi j / 16).
     let table = loft.table(16);
     let at_s = |s: f64| -> Vec<Vec<f64>> { (0..angles.len()).map(|j| table.radii(s, j)).collect() };
-    let stations: Vec<Vec<Vec<f64>>> = loft.stations.iter().map(|st| at_s(st.s)).collect();
+    let stations: Vec<Vec<Vec<f64>>> = loft.stations().iter().map(|st| at_s(st.s)).collect();
     let between: Vec<Vec<(f64, Vec<Vec<f64>>)>> = loft
-        .stations
+        .stations()
         .windows(2)
         .map(|w| {
             (1..32)
@@ -582,12 +582,12 @@ fn loft_section(case: &Case, model: &Model) -> LoftReport {
         let mut at_station: f64 = 0.0;
         let mut excursion: f64 = 0.0;
         let mut where_s = 0.0;
-        for (i, st) in loft.stations.iter().enumerate() {
+        for (i, st) in loft.stations().iter().enumerate() {
             for (ai, &a) in angles.iter().enumerate() {
                 let r = st.boundaries[b].radius_at(a);
                 at_station = at_station.max((stations[i][ai][b] - r).abs());
-                if i + 1 < loft.stations.len() {
-                    let rn = loft.stations[i + 1].boundaries[b].radius_at(a);
+                if i + 1 < loft.stations().len() {
+                    let rn = loft.stations()[i + 1].boundaries[b].radius_at(a);
                     let (lo, hi) = (r.min(rn), r.max(rn));
                     for (s, radii) in &between[i] {
                         let v = radii[ai][b];
@@ -608,12 +608,12 @@ fn loft_section(case: &Case, model: &Model) -> LoftReport {
         });
     }
     LoftReport {
-        stations: loft.stations.len(),
-        station_arc_lengths: loft.stations.iter().map(|s| s.s).collect(),
-        interpolation: format!("{:?}", loft.interp).to_lowercase(),
+        stations: loft.stations().len(),
+        station_arc_lengths: loft.stations().iter().map(|s| s.s).collect(),
+        interpolation: format!("{:?}", loft.interp()).to_lowercase(),
         exact_through_stations: true,
         boundaries: per_boundary,
         centerline_length: loft.length(),
-        rings_include_every_station: model.rings.len() >= loft.stations.len(),
+        rings_include_every_station: model.rings().len() >= loft.stations().len(),
     }
 }

@@ -130,16 +130,16 @@ fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Resul
         for (t, f) in mesh.face_ids.iter_mut().enumerate() {
             *f = first + t as u32;
         }
-        let radii = (0..model.rings.len()).map(|k| model.equivalent_radius(k, 0)).collect();
+        let radii = (0..model.rings().len()).map(|k| model.equivalent_radius(k, 0)).collect();
         solids.push(Solid {
             name,
             mesh,
             kind,
             first,
-            loft_volume: model.regions[0].loft_volume,
-            rings: model.rings.clone(),
+            loft_volume: model.regions()[0].loft_volume,
+            rings: model.rings().to_vec(),
             radii,
-            segments: model.segments,
+            segments: model.segments(),
             stations,
         });
         first = first.checked_add(count).ok_or_else(|| Error::Input("solids: too many triangles".into()))?;

@@ -82,7 +82,7 @@ impl NurbsCurve {
         {
             return Err(CurveError::Knot { index });
         }
-        if !(self.knots[p] < self.knots[n]) {
+        if self.knots[p] >= self.knots[n] {
             return Err(CurveError::EmptyDomain);
         }
         Ok(())
