@@ -5,7 +5,9 @@
 #   2. the release binary target/release/aneumesh;
 #   3. the Rust tests of every crate;
 #   4. the black-box validation suite tests/validate, which drives that binary and checks its
-#      files with manifold3d, TetGen, fTetWild, meshio and VTK.
+#      files with manifold3d, TetGen, fTetWild, meshio and VTK;
+#   5. the Python package crates/python, built from source into .venv by pip (maturin), and its
+#      tests tests/python, which compare it with that binary.
 #
 # Any failure stops the run with a non-zero exit.
 set -euo pipefail
@@ -32,3 +34,7 @@ cargo test --workspace --release
 step "validation suite (tests/validate)"
 export ANEUMESH_BIN="$root/target/release/aneumesh"
 .venv/bin/python -m pytest -q -p no:cacheprovider tests/validate
+
+step "Python package (pip install ./crates/python) and its tests (tests/python)"
+.venv/bin/pip install --quiet --disable-pip-version-check --no-input --progress-bar off ./crates/python
+.venv/bin/python -m pytest -q -p no:cacheprovider tests/python

@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Times the Python package against the CLI binary on the same cases, side by side.
+
+    .venv/bin/python scripts/bench-python.py                 # 7 repeats of each case
+    .venv/bin/python scripts/bench-python.py --repeats 15 --bin target/release/aneumesh
+
+Each case runs round robin, the CLI (`aneumesh ARGS --out DIR`, the whole process, wall
+clock) then Python (`aneumesh.idealized(**params)` and `model.write(DIR)` in this process, wall
+clock), into fresh folders on the same disk; the medians of the repeats are printed with their
+ratio (Python / CLI; the target is at most 1.05). The import of the package is timed once,
+apart. Both sides use the default thread count (one per core). Needs the package installed
+(`.venv/bin/pip install ./crates/python`) and the release binary
+(`cargo build --release -p aneumesh-cli`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# (name, CLI arguments, the same request as Python keyword arguments)
+CASES = [
+    ("default idealized (surfaces, stl/obj/vtk/vtp)", ["idealized"], {}),
+    ("idealized, tet4 volume (binary msh + vtu)", ["idealized", "--volume", "tet4", "--binary"],
+     {"volume": "tet4", "binary": True}),
+]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=7, help="runs of each side per case (default 7)")
+    ap.add_argument("--bin", type=Path, default=Path(os.environ.get("ANEUMESH_BIN", ROOT / "target/release/aneumesh")),
+                    help="the CLI binary (default $ANEUMESH_BIN or target/release/aneumesh)")
+    args = ap.parse_args()
+    if not args.bin.is_file():
+        sys.exit(f"bench-python: no binary at {args.bin}: cargo build --release -p aneumesh-cli")
+
+    t0 = time.perf_counter()
+    import aneumesh
+    t_import = time.perf_counter() - t0
+    print(f"import aneumesh: {t_import * 1e3:.1f} ms (once per process, not counted below)")
+    print(f"{args.repeats} repeats per case, round robin, medians of wall-clock time\n")
+
+    scratch = Path(tempfile.mkdtemp(prefix="bench-python-", dir=ROOT / "target"))
+    rows = []
+    try:
+        for k, (name, cli_args, params) in enumerate(CASES):
+            # One warm-up of each side (page cache, allocator, the binary's first load).
+            _run_cli(args.bin, cli_args, scratch / f"warm-cli-{k}")
+            aneumesh.idealized(**params).write(scratch / f"warm-py-{k}")
+            cli, py = [], []
+            for i in range(args.repeats):
+                cli.append(_run_cli(args.bin, cli_args, scratch / f"cli-{i}"))
+                out = scratch / f"py-{i}"
+                t = time.perf_counter()
+                aneumesh.idealized(**params).write(out)
+                py.append(time.perf_counter() - t)
+                shutil.rmtree(scratch / f"cli-{i}")
+                shutil.rmtree(out)
+            c, p = statistics.median(cli), statistics.median(py)
+            rows.append((name, c, p))
+            print(f"{name}\n  CLI    {c:8.3f} s  (min {min(cli):.3f}, max {max(cli):.3f})"
+                  f"\n  Python {p:8.3f} s  (min {min(py):.3f}, max {max(py):.3f})"
+                  f"\n  Python / CLI = {p / c:.3f}  ({'within' if p <= 1.05 * c else 'OUTSIDE'} the 5% target)\n")
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+    print("| case | CLI [s] | Python [s] | Python / CLI |\n|---|---|---|---|")
+    for name, c, p in rows:
+        print(f"| {name} | {c:.3f} | {p:.3f} | {p / c:.3f} |")
+    return 0
+
+
+def _run_cli(binary: Path, cli_args: list, out: Path) -> float:
+    t = time.perf_counter()
+    proc = subprocess.run([str(binary), *cli_args, "--out", str(out)], stdin=subprocess.DEVNULL,
+                          capture_output=True, text=True)
+    elapsed = time.perf_counter() - t
+    if proc.returncode != 0:
+        sys.exit(f"bench-python: {binary} {' '.join(cli_args)} exited {proc.returncode}: {proc.stderr}")
+    return elapsed
+
+
+if __name__ == "__main__":
+    sys.exit(main())
