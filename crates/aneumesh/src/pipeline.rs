@@ -77,19 +77,20 @@ impl Build {
     }
 
     /// Writes every file into `dir` (created if missing), all or nothing: see
-    /// `aneumesh_io::OutputSet::commit`.
+    /// `aneumesh_io::OutputSet::commit`. The files' bytes are written from where they are, not
+    /// copied first (the Python package's `Model.write` keeps the build for later use).
     pub fn write(&self, dir: &Path) -> Result<()> {
-        commit(self.out.clone(), dir)
+        commit(&self.out, dir)
     }
 
-    /// [`Build::write`] without copying the files' bytes.
+    /// [`Build::write`], returning the report.
     pub fn into_write(self, dir: &Path) -> Result<Report> {
-        commit(self.out, dir)?;
+        commit(&self.out, dir)?;
         Ok(self.report)
     }
 }
 
-fn commit(out: OutputSet, dir: &Path) -> Result<()> {
+fn commit(out: &OutputSet, dir: &Path) -> Result<()> {
     out.commit(dir).map(|_| ()).map_err(|e| Error::Io(format!("writing {}: {e}", dir.display())))
 }
 

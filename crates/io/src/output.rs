@@ -66,7 +66,7 @@ impl OutputSet {
     /// far are taken back, new ones removed and replaced ones restored from a hard-link backup
     /// taken just before their rename. On a file system without hard links a replaced file
     /// cannot be restored and keeps its new content; the error is still returned.
-    pub fn commit(self, dir: &Path) -> io::Result<Vec<PathBuf>> {
+    pub fn commit(&self, dir: &Path) -> io::Result<Vec<PathBuf>> {
         fs::create_dir_all(dir)
             .map_err(|e| with_context(e, format!("cannot create output directory {}", dir.display())))?;
         let seq = COMMIT_SEQ.fetch_add(1, Ordering::Relaxed);
