@@ -103,9 +103,9 @@ def test_volume_mesh_of_a_surface_model_builds_again():
     """A surface model's volume_mesh() builds the case again with the volume (cached); its
     model is that build."""
     model = aneumesh.idealized(**PARAMS)
-    assert "volume_mesh" not in model.report
+    assert model.report.get("volume_mesh") is None
     vm = model.volume_mesh("tet4", wall_layers=1)
-    assert vm.model is not model and "volume_mesh" in vm.model.report
+    assert vm.model is not model and vm.model.report["volume_mesh"]["regions"]
     assert model.volume_mesh("tet4", wall_layers=1) is vm
     vol = tet_volumes(vm.points, vm.cells[0].connectivity)
     for r in vm.model.report["regions"]:

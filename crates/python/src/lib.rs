@@ -173,9 +173,9 @@ impl Build {
                 Ok((
                     s.name.clone(),
                     s.region.clone(),
-                    le_rows(py, &s.positions)?,
-                    le_rows(py, &s.triangles)?,
-                    le_slice(py, &s.face_ids)?,
+                    le_bytes(py, s.mesh.positions.len() * 3, s.mesh.positions.iter().flat_map(|p| p.to_array()))?,
+                    le_rows(py, &s.mesh.triangles)?,
+                    le_slice(py, &s.mesh.face_ids)?,
                     le_slice(py, &s.global_node_ids)?,
                 ))
             })
@@ -201,7 +201,7 @@ impl Build {
     }
 
     /// Every file of the run as (name, bytes), as the CLI writes them.
-    fn files(&self) -> Vec<(String, Vec<u8>)> {
+    fn files(&self) -> Vec<(String, &[u8])> {
         self.0.files()
     }
 

@@ -111,14 +111,25 @@ def _json(fields: Dict[str, Any]) -> str:
 
 
 def _request(mode: str, fields: Dict[str, Any]) -> "_native.Request":
+    if isinstance(fields.get("formats"), str):      # "stl,vtp", as the CLI's flag takes them
+        fields = {**fields, "formats": fields["formats"].split(",")}
     return _native.Request.from_json(_json({"mode": mode, **fields}))
 
 
+def _readable(path: PathLike) -> PathLike:
+    """`path` itself, once it opens for reading. The library reports an input file it cannot
+    read as bad input (the CLI exits 2 on it, naming the field); Python raises the OSError of
+    the failed open instead (FileNotFoundError, PermissionError, ... with the file name)."""
+    with open(path, "rb"):
+        pass
+    return path
+
+
 def _path_or_data(value: Any) -> Any:
-    """A path (str or os.PathLike) as it is; anything else (an array, nested lists) as a nested
-    list of floats."""
+    """A path (str or os.PathLike), checked to be readable; anything else (an array, nested
+    lists) as a nested list of floats."""
     if isinstance(value, (str, os.PathLike)):
-        return value
+        return _readable(value)
     return np.asarray(value, dtype=np.float64).tolist()
 
 
@@ -242,7 +253,7 @@ class VolumeMesh:
         self.faces: List[FaceBlock] = [
             FaceBlock(kind, _array(conn, _U32, k), _array(ids, _U32)) for kind, k, conn, ids in faces]
         names = {r["id"]: r["name"]
-                 for r in model.report.get("volume_mesh", {}).get("regions", [])}
+                 for r in (model.report.get("volume_mesh") or {}).get("regions", [])}
         self.region_names: Dict[int, str] = {
             int(i): names.get(int(i), _native.region_name(int(i)) or f"region_{int(i)}")
             for i in self._ids(b.region_ids for b in self.cells)}
@@ -450,14 +461,18 @@ def idealized(**params: Any) -> Model:
     Keyword arguments are the CLI's ``aneumesh idealized`` flags with ``_`` for ``-``:
     ``length`` (100), ``radius_nondilated`` (5), ``radius_dilated`` (12),
     ``wall_thickness_intima`` / ``_media`` / ``_adventitia`` (1 each), ``wall_thickness_ILT``
-    or ``wall_thickness_ilt`` (0), ``x_shift`` (4), ``y_shift`` (0); ``config`` (AneuPy's JSON
-    file; arguments override it); descriptors ``d_max``, ``l_aaa``, ``d_pn``, ``d_dn``,
+    or ``wall_thickness_ilt`` (0), ``x_shift`` (4), ``y_shift`` (0); ``config`` (the path of
+    AneuPy's parameter JSON; arguments override its values); descriptors ``d_max``, ``l_aaa``, ``d_pn``, ``d_dn``,
     ``beta``, ``gamma``, ``chi``; ``sac_ellipticity``, ``sac_ellipse_angle``, ``ilt_angle``,
     ``ilt_width``; ``regions`` (``"layered"``, ``"wall"``, ``"aneupy"``); and the options
     every mode takes (see :func:`sections`). Lengths in mm, angles in degrees.
 
-    Raises ValueError (bad input, naming the field) or GeometryError.
+    Raises ValueError (bad input, naming the field), GeometryError, or OSError (a config
+    file that cannot be read).
     """
+    for key in ("config", "config_file"):
+        if isinstance(params.get(key), (str, os.PathLike)):
+            _readable(params[key])
     return build(_request("idealized", params))
 
 
@@ -479,7 +494,9 @@ def sections(config: Union[PathLike, Dict[str, Any]], **options: Any) -> Model:
     Raises ValueError (bad input, naming the field), GeometryError, or OSError (a file that
     cannot be read).
     """
-    if not isinstance(config, (str, os.PathLike)):
+    if isinstance(config, (str, os.PathLike)):
+        _readable(config)
+    else:
         config = dict(config)
     return build(_request("sections", {"config": config, **options}))
 
@@ -536,5 +553,5 @@ def cohort(spec: PathLike) -> Iterator[Case]:
                 print(case.id, "failed:", err)
     """
     cases = [Case(cid, index, dict(params), request)
-             for cid, index, params, request in _native.cohort_requests(os.fspath(spec))]
+             for cid, index, params, request in _native.cohort_requests(os.fspath(_readable(spec)))]
     return iter(cases)

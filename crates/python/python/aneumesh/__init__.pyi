@@ -98,7 +98,7 @@ class Case(NamedTuple):
 def build(request: Request) -> Model: ...
 def idealized(
     *,
-    config: Union[PathLike, Dict[str, Any]] = ...,
+    config: PathLike = ...,
     length: float = ...,
     radius_nondilated: float = ...,
     radius_dilated: float = ...,
