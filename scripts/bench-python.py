@@ -1,16 +1,16 @@
 #!/usr/bin/env python3
 """Times the Python package against the CLI binary on the same cases, side by side.
 
-    .venv/bin/python scripts/bench-python.py                 # 7 repeats of each case
+    .venv/bin/python scripts/bench-python.py                 # 9 repeats of each case
     .venv/bin/python scripts/bench-python.py --repeats 15 --bin target/release/aneumesh
 
-Each case runs round robin, the CLI (`aneumesh ARGS --out DIR`, the whole process, wall
-clock) then Python (`aneumesh.idealized(**params)` and `model.write(DIR)` in this process, wall
-clock), into fresh folders on the same disk; the medians of the repeats are printed with their
-ratio (Python / CLI; the target is at most 1.05). The import of the package is timed once,
-apart. Both sides use the default thread count (one per core). Needs the package installed
-(`.venv/bin/pip install ./crates/python`) and the release binary
-(`cargo build --release -p aneumesh-cli`).
+Each case runs round robin, alternating which side goes first: the CLI (`aneumesh ARGS --out
+DIR`, the whole process, wall clock) and Python (`aneumesh.idealized(**params).write(DIR)` in
+this process, wall clock, the model's release included), into fresh folders on the same disk.
+The medians of the repeats are printed with their ratio (Python / CLI; the target is at most
+1.05). The import of the package is timed once, apart. Both sides use the default thread count
+(one per core). Needs the package installed (`.venv/bin/pip install ./crates/python`) and the
+release binary (`cargo build --release -p aneumesh-cli`).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ CASES = [
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=7, help="runs of each side per case (default 7)")
+    ap.add_argument("--repeats", type=int, default=9, help="runs of each side per case (default 9)")
     ap.add_argument("--bin", type=Path, default=Path(os.environ.get("ANEUMESH_BIN", ROOT / "target/release/aneumesh")),
                     help="the CLI binary (default $ANEUMESH_BIN or target/release/aneumesh)")
     args = ap.parse_args()
@@ -59,13 +59,13 @@ def main() -> int:
             aneumesh.idealized(**params).write(scratch / f"warm-py-{k}")
             cli, py = [], []
             for i in range(args.repeats):
-                cli.append(_run_cli(args.bin, cli_args, scratch / f"cli-{i}"))
-                out = scratch / f"py-{i}"
-                t = time.perf_counter()
-                aneumesh.idealized(**params).write(out)
-                py.append(time.perf_counter() - t)
-                shutil.rmtree(scratch / f"cli-{i}")
-                shutil.rmtree(out)
+                # Alternate which side goes first, so that neither always inherits the other's
+                # disk writeback or cache state.
+                sides = [_cli_side, _py_side] if i % 2 == 0 else [_py_side, _cli_side]
+                for side in sides:
+                    out = scratch / f"{side.__name__}-{i}"
+                    (cli if side is _cli_side else py).append(side(args.bin, cli_args, params, out))
+                    shutil.rmtree(out)
             c, p = statistics.median(cli), statistics.median(py)
             rows.append((name, c, p))
             print(f"{name}\n  CLI    {c:8.3f} s  (min {min(cli):.3f}, max {max(cli):.3f})"
@@ -78,6 +78,19 @@ def main() -> int:
     for name, c, p in rows:
         print(f"| {name} | {c:.3f} | {p:.3f} | {p / c:.3f} |")
     return 0
+
+
+def _cli_side(binary: Path, cli_args: list, params: dict, out: Path) -> float:
+    return _run_cli(binary, cli_args, out)
+
+
+def _py_side(binary: Path, cli_args: list, params: dict, out: Path) -> float:
+    """The call and the write, and the model's release, as a script would do them."""
+    import aneumesh
+
+    t = time.perf_counter()
+    aneumesh.idealized(**params).write(out)
+    return time.perf_counter() - t
 
 
 def _run_cli(binary: Path, cli_args: list, out: Path) -> float:

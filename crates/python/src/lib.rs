@@ -23,9 +23,10 @@ create_exception!(
     aneumesh,
     GeometryError,
     PyRuntimeError,
-    "A valid input whose geometry cannot be built: a sweep that would fold, a layer that would \
-pinch, a thrombus thicker than its sac. The message names where and why (the CLI exits with 1 \
-on the same input)."
+    "A valid input whose geometry cannot be built: a sweep that would fold where the wall reaches \
+a bend's radius of curvature, a layer that would pinch, a boolean that rounding defeats. The \
+message says where and why. A RuntimeError, not a ValueError; the CLI exits with 1 on the same \
+input."
 );
 
 fn py_err(e: aneumesh::Error) -> PyErr {

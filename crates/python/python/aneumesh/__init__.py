@@ -19,8 +19,8 @@ Parameters are the CLI's flags, spelled with ``_`` for ``-`` (``radius_dilated``
 ``formats=["stl", "vtp"]``, ``threads=2``, ...); README.md lists them all with their defaults.
 
 Errors: bad input raises ``ValueError`` with the library's message, which names the field, the
-value and the limit; a valid input whose geometry cannot be built (a sweep that would fold, a
-thrombus thicker than its sac) raises :class:`GeometryError`; a file that cannot be read or
+value and the limit; a valid input whose geometry cannot be built (a sweep that would fold at a
+bend, a layer that would pinch) raises :class:`GeometryError`; a file that cannot be read or
 written raises ``OSError``.
 
 Every build runs on the request's ``threads`` workers (default: one per core) with the GIL
@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Dict, Iterator, List, NamedTuple, Optional, Sequence, Tuple, Union
@@ -58,12 +59,6 @@ __all__ = [
 ]
 
 __version__: str = _native.__version__
-
-GeometryError.__doc__ = (
-    "A valid input whose geometry cannot be built: a sweep that would fold, a layer that would "
-    "pinch, a thrombus thicker than its sac. The message says where and why. A subclass of "
-    "RuntimeError; the CLI exits with 1 on the same input."
-)
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -521,9 +516,11 @@ def patient(centerline: Any, wall_area: Any, lumen_area: Any, **options: Any) ->
     return build(_request("patient", fields))
 
 
-class Case(NamedTuple):
-    """One case of a cohort: its ``id`` (the folder name the CLI gives it), its ``index``, its
-    sampled ``params`` (name -> value) and the library ``request``; :meth:`build` builds it."""
+@dataclass(frozen=True)
+class Case:
+    """One case of a cohort: its ``id`` (the folder name the CLI gives it), its ``index`` (0
+    based), its ``params`` (every parameter of the case, name -> value, in spec order) and the
+    library ``request``; :meth:`build` builds it."""
     id: str
     index: int
     params: Dict[str, float]

@@ -3,6 +3,7 @@ __init__.py). Keyword arguments are the CLI's flags with ``_`` for ``-``; length
 in degrees."""
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Iterator, List, Literal, NamedTuple, Optional, Sequence, Tuple, Union
 
@@ -11,11 +12,27 @@ import numpy.typing as npt
 
 from ._native import Request
 
+__all__ = [
+    "GeometryError",
+    "Model",
+    "Surface",
+    "VolumeMesh",
+    "CellBlock",
+    "FaceBlock",
+    "Case",
+    "idealized",
+    "sections",
+    "patient",
+    "cohort",
+    "build",
+    "__version__",
+]
+
 __version__: str
 
 PathLike = Union[str, os.PathLike[str]]
-F64Array = npt.NDArray[np.float64]
-U32Array = npt.NDArray[np.uint32]
+_F64Array = npt.NDArray[np.float64]
+_U32Array = npt.NDArray[np.uint32]
 
 class GeometryError(RuntimeError):
     """A valid input whose geometry cannot be built (a sweep that would fold, a layer that
@@ -24,13 +41,13 @@ class GeometryError(RuntimeError):
 class Surface:
     name: str
     region: str
-    vertices: F64Array
+    vertices: _F64Array
     """(N, 3) float64 positions [mm]."""
-    triangles: U32Array
+    triangles: _U32Array
     """(M, 3) uint32 vertex indices, counter-clockwise seen from outside."""
-    face_tags: U32Array
+    face_tags: _U32Array
     """(M,) uint32 face tag id per triangle."""
-    global_node_ids: U32Array
+    global_node_ids: _U32Array
     """(N,) uint32 1-based id of each vertex in the whole model."""
     @property
     def face_tag_names(self) -> Dict[int, str]: ...
@@ -41,16 +58,16 @@ class Surface:
 
 class CellBlock(NamedTuple):
     kind: Literal["tet4", "tet10", "hex8", "wedge6"]
-    connectivity: U32Array
-    region_ids: U32Array
+    connectivity: _U32Array
+    region_ids: _U32Array
 
 class FaceBlock(NamedTuple):
     kind: Literal["tri3", "tri6", "quad4"]
-    connectivity: U32Array
-    face_ids: U32Array
+    connectivity: _U32Array
+    face_ids: _U32Array
 
 class VolumeMesh:
-    points: F64Array
+    points: _F64Array
     cells: List[CellBlock]
     faces: List[FaceBlock]
     region_names: Dict[int, str]
@@ -86,7 +103,8 @@ class Model:
     ) -> VolumeMesh: ...
     def write(self, directory: PathLike, formats: Optional[Sequence[str]] = None) -> Path: ...
 
-class Case(NamedTuple):
+@dataclass(frozen=True)
+class Case:
     id: str
     index: int
     params: Dict[str, float]

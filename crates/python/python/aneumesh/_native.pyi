@@ -1,12 +1,15 @@
 """Type stubs of the native module (Rust, PyO3). Use the aneumesh package, which wraps it."""
 
 import os
-from typing import List, Optional, Tuple, Union
+from typing import List, Optional, Tuple, Union, final
+
+__all__ = ["GeometryError", "Request", "Build", "build", "cohort_requests", "face_tag_name", "region_name", "__version__"]
 
 __version__: str
 
 class GeometryError(RuntimeError): ...
 
+@final
 class Request:
     @staticmethod
     def from_json(text: str) -> Request: ...
@@ -15,6 +18,7 @@ class Request:
 
 _Block = Tuple[str, int, bytearray, bytearray]
 
+@final
 class Build:
     def report_json(self) -> str: ...
     def surfaces(self) -> List[Tuple[str, str, bytearray, bytearray, bytearray, bytearray]]: ...
