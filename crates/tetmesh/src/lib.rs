@@ -5,7 +5,15 @@
 //! sampled loft) and the `Loft` itself (for curved quadratic nodes); it never searches for
 //! neighbours or intersections, because the structure of the sweep gives them.
 
+pub mod error;
 pub mod mesher;
 pub mod quality;
 
+pub use error::MeshError;
 pub use mesher::{mesh_volume, BoundaryLayer, Element, VolumeOptions};
+
+impl aneumesh_core::Named for Element {
+    const FIELD: &'static str = "volume";
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("tet4", Element::Tet4), ("tet10", Element::Tet10), ("hex8", Element::Hex8)];
+}
