@@ -379,8 +379,8 @@ class Model:
         key = _json({"volume": kind, **options})
         if key in self._volumes:
             return self._volumes[key]
-        parts = self._build.volume()
-        if parts is not None and not options and _volume_kind(parts) == kind:
+        parts = None if options else self._build.volume()
+        if parts is not None and _volume_kind(parts) == kind:
             vm = VolumeMesh(self, parts)
         else:
             request = self.request.with_json(key)
