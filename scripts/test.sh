@@ -7,7 +7,9 @@
 #   3. the release binary target/release/aneumesh;
 #   4. the Rust tests of every crate (doc tests included);
 #   5. the black-box validation suite tests/validate, which drives that binary and checks its
-#      files with manifold3d, TetGen, fTetWild, meshio and VTK.
+#      files with manifold3d, TetGen, fTetWild, meshio and VTK;
+#   6. the Python package crates/python, built from source into .venv by pip (maturin), and its
+#      tests tests/python, which compare it with that binary.
 #
 # Any failure stops the run with a non-zero exit.
 set -euo pipefail
@@ -43,3 +45,7 @@ cargo test --workspace --release
 step "validation suite (tests/validate)"
 export ANEUMESH_BIN="$root/target/release/aneumesh"
 .venv/bin/python -m pytest -q -p no:cacheprovider tests/validate
+
+step "Python package (pip install ./crates/python) and its tests (tests/python)"
+.venv/bin/pip install --quiet --disable-pip-version-check --no-input --progress-bar off ./crates/python
+.venv/bin/python -m pytest -q -p no:cacheprovider tests/python

@@ -111,9 +111,12 @@ impl OutputSet {
     ///
     /// If [`OutputSet::add`] refused a file, nothing is written (not even the directory) and
     /// the error has kind `InvalidInput` and the [`FileNameError`] as its inner error.
-    pub fn commit(self, dir: &Path) -> io::Result<Vec<PathBuf>> {
-        if let Some(e) = self.refused {
-            return Err(io::Error::new(io::ErrorKind::InvalidInput, e));
+    ///
+    /// The set is only read, so a caller that keeps it (the Python package's `Model.write`)
+    /// writes without copying the files first.
+    pub fn commit(&self, dir: &Path) -> io::Result<Vec<PathBuf>> {
+        if let Some(e) = &self.refused {
+            return Err(io::Error::new(io::ErrorKind::InvalidInput, e.clone()));
         }
         fs::create_dir_all(dir)
             .map_err(|e| with_context(e, format!("cannot create output directory {}", dir.display())))?;
