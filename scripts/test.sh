@@ -34,8 +34,8 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 step "cargo build --release -p aneumesh-cli"
 cargo build --release -p aneumesh-cli
 
-# The Rust tests run in release, not debug. Step 2 has already compiled every dependency with
-# the release profile, so `cargo test --release` only adds the test harnesses of our own
+# The Rust tests run in release, not debug. The step before has already compiled every
+# dependency with the release profile, so `cargo test --release` only adds the test harnesses of our own
 # crates, while a debug `cargo test` would compile the whole dependency tree a second time
 # (the larger cost on 2 cores). Release also makes the sweep and property tests, which mesh
 # real models, run many times faster.
