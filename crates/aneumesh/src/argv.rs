@@ -47,6 +47,9 @@ pub(crate) fn model(a: &mut Vec<String>, m: &ModelRequest) {
             }
             push_opt(a, "ilt_angle", p.ilt_angle);
             push_opt(a, "ilt_width", p.ilt_width);
+            if p.profile_axis != Default::default() {
+                push(a, "profile_axis", p.profile_axis.name());
+            }
         }
     }
 }

@@ -8,7 +8,7 @@ use aneumesh_core::Tolerances;
 use centerline::FrameMode;
 use glam::DVec3;
 use serde_json::json;
-use sweep::cases::{self, IdealizedParams, PatientInput, RegionSet};
+use sweep::cases::{self, IdealizedParams, PatientInput, ProfileAxis, RegionSet};
 use sweep::{LayerStack, Loft};
 
 /// What a mode hands to the common part of the pipeline.
@@ -159,6 +159,7 @@ pub fn patient(a: &Patient, o: &Options, tol: &Tolerances) -> Result<Case> {
         frame: a.normal,
         wall_thickness: a.wall_thickness,
         ilt_crescent: crescent(a.ilt_angle, a.ilt_width)?,
+        profile_axis: a.profile_axis,
     };
     let mut warnings = Vec::new();
     let (loft, stack) = cases::patient(&input, o.interp, tol, &mut warnings)?;
@@ -174,7 +175,10 @@ pub fn patient(a: &Patient, o: &Options, tol: &Tolerances) -> Result<Case> {
         "smooth": a.smooth,
         "wall_area_scale": a.wall_area_scale,
         "lumen_area_scale": a.lumen_area_scale,
-        "length_mapping": "length column scaled so its maximum equals the centerline arc length",
+        "length_mapping": match a.profile_axis {
+            ProfileAxis::ArcLength => "length column scaled so its maximum equals the centerline arc length",
+            ProfileAxis::Z => "AneuPy's rule: a station at every centerline point, radii read at its z coordinate on the length column scaled so its maximum equals the centerline arc length, linear between rows and extrapolated beyond them",
+        },
     });
     Ok(Case { mode: "patient", inputs, loft, stack, names: RegionSet::Layered, warnings })
 }

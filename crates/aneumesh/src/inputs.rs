@@ -122,6 +122,8 @@ fn patient_from_json(mut f: Fields) -> Result<Patient> {
         lumen_area_scale: Option<f64>,
         ilt_angle: Option<f64>,
         ilt_width: Option<f64>,
+        #[serde(default, with = "crate::names::serde_named_opt")]
+        profile_axis: Option<sweep::cases::ProfileAxis>,
     }
     let r: Rest = from_value(f.into(), "patient")?;
     let mut p = Patient::new(centerline, wall_area, lumen_area, sources);
@@ -132,5 +134,6 @@ fn patient_from_json(mut f: Fields) -> Result<Patient> {
     p.lumen_area_scale = r.lumen_area_scale.unwrap_or(1.0);
     p.ilt_angle = r.ilt_angle;
     p.ilt_width = r.ilt_width;
+    p.profile_axis = r.profile_axis.unwrap_or_default();
     Ok(p)
 }

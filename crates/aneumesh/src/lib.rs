@@ -53,6 +53,8 @@ pub use names::Named;
 pub use pipeline::{build, build_here, thread_pool, Build, RegionSurface};
 pub use report::Report;
 pub use request::{Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request, Sections};
+/// What a patient's area profiles are read against.
+pub use sweep::cases::ProfileAxis;
 /// Region naming schemes of the idealized mode.
 pub use sweep::cases::RegionSet;
 /// Interpolation of sections between stations.

@@ -14,7 +14,7 @@ use crate::{Error, Result};
 pub use aneumesh_io::Format;
 use centerline::FrameMode;
 use serde::{Deserialize, Serialize};
-use sweep::cases::RegionSet;
+use sweep::cases::{ProfileAxis, RegionSet};
 use sweep::Interp;
 use tetmesh::Element;
 
@@ -182,6 +182,10 @@ pub struct Patient {
     pub lumen_area_scale: f64,
     pub ilt_angle: Option<f64>,
     pub ilt_width: Option<f64>,
+    /// What the profiles' length column is read against: arc length (default) or, as AneuPy
+    /// does, the z coordinate of each centerline point.
+    #[serde(with = "serde_named")]
+    pub profile_axis: ProfileAxis,
 }
 
 /// Labels of a patient's three inputs.
@@ -213,6 +217,7 @@ impl Patient {
             lumen_area_scale: 1.0,
             ilt_angle: None,
             ilt_width: None,
+            profile_axis: ProfileAxis::ArcLength,
         }
     }
 }

@@ -161,7 +161,9 @@ pub struct Frame {
 pub enum FrameMode {
     /// Sections perpendicular to the centerline, with a frame that does not twist about it.
     RotationMinimising,
-    /// AneuPy's horizontal sections: tangent +Z, normal +X, binormal +Y everywhere.
+    /// AneuPy's horizontal sections: tangent +Z, normal +X, binormal +Y everywhere, or, on a
+    /// centerline that ends lower than it starts, tangent -Z, normal +X, binormal -Y (so the
+    /// frame stays right-handed and the sections are swept in the centerline's direction).
     FixedZ,
 }
 
@@ -399,6 +401,11 @@ impl Centerline {
         self.knots.clone()
     }
 
+    /// Whether the curve ends lower in z than it starts: horizontal sections then face -z.
+    pub fn descends(&self) -> bool {
+        self.point(self.length).z < self.point(0.0).z
+    }
+
     /// Whether the curve is exactly a straight segment (from [`Centerline::straight`], two
     /// points, or collinear points).
     pub fn is_straight(&self) -> bool {
@@ -563,10 +570,13 @@ impl Centerline {
             clamped.push(si.clamp(0.0, length));
         }
         Ok(match mode {
-            FrameMode::FixedZ => clamped
-                .iter()
-                .map(|&si| Frame { origin: self.point(si), tangent: DVec3::Z, normal: DVec3::X, binormal: DVec3::Y })
-                .collect(),
+            FrameMode::FixedZ => {
+                let (tangent, binormal) = if self.descends() { (-DVec3::Z, -DVec3::Y) } else { (DVec3::Z, DVec3::Y) };
+                clamped
+                    .iter()
+                    .map(|&si| Frame { origin: self.point(si), tangent, normal: DVec3::X, binormal })
+                    .collect()
+            }
             FrameMode::RotationMinimising if self.straight => {
                 // On a straight line the rotation-minimising frame is constant; compute it in
                 // closed form so that it is exact.

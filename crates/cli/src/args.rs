@@ -1,6 +1,8 @@
 //! Command-line arguments. Every length is in millimetres.
 
-use aneumesh::{Element, Error, Format, FrameMode, Interp, ModelRequest, Named, Options, RegionSet, Request};
+use aneumesh::{
+    Element, Error, Format, FrameMode, Interp, ModelRequest, Named, Options, ProfileAxis, RegionSet, Request,
+};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -213,6 +215,12 @@ pub struct PatientArgs {
     /// Fit the centerline by a least-squares cubic B-spline with this many control points (for noisy data).
     #[arg(long, value_name = "CONTROL_POINTS")]
     pub smooth: Option<usize>,
+    /// What the profiles' length column is read against: arc length along the centerline (a
+    /// station at every row), or z, AneuPy's rule (a station at every centerline point, its
+    /// radius read at the z of its centre, linear between rows and extrapolated beyond them).
+    /// Both scale the column so that its maximum is the centerline's length.
+    #[arg(long, value_parser = choice::<ProfileAxis>(), default_value = "arc-length")]
+    pub profile_axis: ProfileAxis,
     /// Multiply every wall area by this factor (for cohorts of patient-based variations).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub wall_area_scale: f64,
@@ -412,6 +420,7 @@ fn patient(a: &PatientArgs) -> Result<aneumesh::Patient, Error> {
     p.lumen_area_scale = a.lumen_area_scale;
     p.ilt_angle = a.crescent.ilt_angle;
     p.ilt_width = a.crescent.ilt_width;
+    p.profile_axis = a.profile_axis;
     Ok(p)
 }
 
@@ -549,6 +558,7 @@ mod tests {
         p.lumen_area_scale = 0.9;
         p.ilt_angle = Some(-20.0);
         p.ilt_width = Some(200.0);
+        p.profile_axis = ProfileAxis::Z;
         round_trip(&Request { model: ModelRequest::Patient(p), options: unusual_options() });
         for s in ["sections/arch.json", "sections/aneupy_makecut.json"] {
             let path = data(s);

@@ -386,6 +386,29 @@ pub struct PatientInput {
     /// An eccentric thrombus: (angle, angular width) in radians of the crescent it fills;
     /// `None` makes the lumen a circle concentric with the wall.
     pub ilt_crescent: Option<(f64, f64)>,
+    /// What the profiles' length column is read against.
+    pub profile_axis: ProfileAxis,
+}
+
+/// How a patient's area profiles are placed along the centerline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ProfileAxis {
+    /// The length column, scaled so that its maximum is the centerline's length, is arc
+    /// length: a station at every row, the radius sqrt(A / pi) interpolated between them by the
+    /// loft (aneumesh's default).
+    #[default]
+    ArcLength,
+    /// AneuPy's `Patient_specific.py`: a station at every centerline point, its radius
+    /// sqrt(A / pi) at the row length equal to the z coordinate of its centre, the length
+    /// column scaled so that its maximum is the centerline's length, rows sorted, linear between
+    /// rows and extrapolated linearly beyond them (scipy's `interp1d(..., fill_value=
+    /// "extrapolate")`).
+    Z,
+}
+
+impl aneumesh_core::Named for ProfileAxis {
+    const FIELD: &'static str = "profile_axis";
+    const NAMES: &'static [(&'static str, Self)] = &[("arc-length", ProfileAxis::ArcLength), ("z", ProfileAxis::Z)];
 }
 
 /// The crescent depth whose thrombus has area `ilt_area` inside a wall circle of radius r:
@@ -501,6 +524,123 @@ fn profile(
     Ok(Profile { s, r })
 }
 
+/// Stations at every profile row (the rows of both profiles, merged) and their (outer, lumen)
+/// radii, the profiles interpolated by `interp` between their own rows.
+fn arc_length_radii(
+    p: &PatientInput,
+    length: f64,
+    interp: Interp,
+    tol: &Tolerances,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<f64>, Vec<(f64, f64)>), SweepError> {
+    let wall = profile("wall_area", &p.wall_area, length, tol, warnings)?;
+    let lumen = profile("lumen_area", &p.lumen_area, length, tol, warnings)?;
+    let mut s: Vec<f64> = wall.s.iter().chain(&lumen.s).copied().collect();
+    s.sort_by(f64::total_cmp);
+    s.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * length);
+    let wall_f = Hermite::new(&wall.s, &wall.r, interp)?;
+    let lumen_f = Hermite::new(&lumen.s, &lumen.r, interp)?;
+    let radii = s.iter().map(|&si| (wall_f.eval(si), lumen_f.eval(si))).collect();
+    Ok((s, radii))
+}
+
+/// AneuPy's rule ([`ProfileAxis::Z`]): a station at every centerline point, its radii read at
+/// the z coordinate of its centre.
+fn z_radii(
+    p: &PatientInput,
+    cl: &Centerline,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<f64>, Vec<(f64, f64)>), SweepError> {
+    let length = cl.length();
+    let wall = ZProfile::new("wall_area", &p.wall_area, length, warnings)?;
+    let lumen = ZProfile::new("lumen_area", &p.lumen_area, length, warnings)?;
+    let s = cl.knot_arc_lengths();
+    let mut radii = Vec::with_capacity(s.len());
+    for (i, &si) in s.iter().enumerate() {
+        let z = cl.point(si).z;
+        let (outer, inner) = (wall.radius(z), lumen.radius(z));
+        for (field, r) in [("wall_area", outer), ("lumen_area", inner)] {
+            if !(r > 0.0) {
+                return Err(SweepError::input(
+                    field,
+                    format!("{r:.4} mm"),
+                    format!(
+                        "at centerline point {} (z = {z:.3} mm) the radius read at that z is not positive (extrapolated beyond the rows, clamped at 0 as AneuPy does); extend the profile to cover the centerline's z range",
+                        i + 1
+                    ),
+                ));
+            }
+        }
+        radii.push((outer, inner));
+    }
+    Ok((s, radii))
+}
+
+/// One area profile as AneuPy reads it against z: rows sorted by length, the length column
+/// scaled by the centerline's length over its largest value, the radius sqrt(A / pi) linear
+/// between rows and beyond them, never below 0.
+struct ZProfile {
+    z: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl ZProfile {
+    fn new(field: &str, rows: &[(f64, f64)], length: f64, warnings: &mut Vec<String>) -> Result<ZProfile, SweepError> {
+        if rows.len() < 2 {
+            return Err(SweepError::input(
+                field,
+                format!("{} rows", rows.len()),
+                "an area profile needs at least 2 rows of `length, area`",
+            ));
+        }
+        for (i, &(l, a)) in rows.iter().enumerate() {
+            if !l.is_finite() || !(a.is_finite() && a >= 0.0) {
+                return Err(SweepError::input(
+                    format!("{field} row {}", i + 1),
+                    format!("{l}, {a}"),
+                    "length must be finite and area a number of mm^2, zero or more",
+                ));
+            }
+        }
+        let mut sorted = rows.to_vec();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if sorted.windows(2).any(|w| w[1].0 == w[0].0) {
+            warnings
+                .push(format!("{field}: rows with equal lengths; the first of each is used between its neighbours"));
+            sorted.dedup_by(|b, a| a.0 == b.0);
+        }
+        if sorted.len() < 2 {
+            return Err(SweepError::input(
+                field,
+                "one distinct length",
+                "an area profile needs at least 2 distinct lengths",
+            ));
+        }
+        let max = sorted[sorted.len() - 1].0;
+        if !(max > 0.0) {
+            return Err(SweepError::input(
+                field,
+                max,
+                "the largest length must be positive (AneuPy scales the column by the centerline length over it)",
+            ));
+        }
+        let scale = length / max;
+        Ok(ZProfile {
+            z: sorted.iter().map(|r| r.0 * scale).collect(),
+            r: sorted.iter().map(|r| (r.1 / std::f64::consts::PI).sqrt()).collect(),
+        })
+    }
+
+    /// The radius at `z`: linear between the rows, extrapolated linearly from the first two or
+    /// the last two rows beyond them, and clamped at 0.
+    fn radius(&self, z: f64) -> f64 {
+        let n = self.z.len();
+        let k = self.z.partition_point(|&x| x <= z).clamp(1, n - 1);
+        let (z0, z1, r0, r1) = (self.z[k - 1], self.z[k], self.r[k - 1], self.r[k]);
+        (r0 + (r1 - r0) * (z - z0) / (z1 - z0)).max(0.0)
+    }
+}
+
 /// The station at profile row `i` (arc length `si`) from the wall's outer radius and the
 /// lumen area's radius there: the lumen (clipped to the wall's inner radius, in which case the
 /// flag is set; a crescent when the thrombus is eccentric), the wall's inner boundary when a
@@ -576,17 +716,14 @@ pub fn patient(
     if p.ilt_crescent.is_some() {
         SacShape { ilt_crescent: p.ilt_crescent, ..SacShape::default() }.validate()?;
     }
-    let wall = profile("wall_area", &p.wall_area, length, tol, warnings)?;
-    let lumen = profile("lumen_area", &p.lumen_area, length, tol, warnings)?;
-    let mut s: Vec<f64> = wall.s.iter().chain(&lumen.s).copied().collect();
-    s.sort_by(f64::total_cmp);
-    s.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * length);
-    let wall_f = Hermite::new(&wall.s, &wall.r, interp)?;
-    let lumen_f = Hermite::new(&lumen.s, &lumen.r, interp)?;
+    let (s, radii) = match p.profile_axis {
+        ProfileAxis::ArcLength => arc_length_radii(p, length, interp, tol, warnings)?,
+        ProfileAxis::Z => z_radii(p, &cl, warnings)?,
+    };
     let mut clipped = Vec::new();
     let mut stations = Vec::with_capacity(s.len());
-    for (i, &si) in s.iter().enumerate() {
-        let (station, was_clipped) = patient_station(p, i, si, wall_f.eval(si), lumen_f.eval(si))?;
+    for (i, (&si, &(outer, lumen))) in s.iter().zip(&radii).enumerate() {
+        let (station, was_clipped) = patient_station(p, i, si, outer, lumen)?;
         if was_clipped {
             clipped.push(si);
         }

@@ -123,7 +123,7 @@ impl fmt::Display for SweepError {
             ),
             SweepError::NotRising { s, tangent_z } => write!(
                 f,
-                "horizontal sections (--normal z) need a centerline that rises in z, but at arc length {s:.3} mm its tangent has z component {tangent_z:.3}; use --normal tangent"
+                "horizontal sections (--normal z) need a centerline that keeps rising or keeps falling in z, but at arc length {s:.3} mm its tangent has z component {tangent_z:.3}; use --normal tangent"
             ),
             SweepError::Cap { region, outlet, source } => write!(
                 f,

@@ -1098,8 +1098,10 @@ fn check_fold(
     for (k, f) in frames.iter().enumerate() {
         match loft.frame_mode() {
             FrameMode::FixedZ => {
+                // Horizontal sections sweep along the frame's +z or -z (the centerline's overall
+                // direction); the centerline must keep going that way.
                 let t = loft.centerline().tangent(s[k]);
-                if t.z <= tol.fold_margin {
+                if t.dot(f.tangent) <= tol.fold_margin {
                     return Err(SweepError::NotRising { s: s[k], tangent_z: t.z });
                 }
             }
@@ -1269,7 +1271,10 @@ struct SweepRate {
 impl SweepRate {
     fn at(loft: &Loft, frame: &Frame, si: f64) -> SweepRate {
         match loft.frame_mode() {
-            FrameMode::FixedZ => SweepRate { dz: loft.centerline().tangent(si).z, bend: None },
+            FrameMode::FixedZ => {
+                let down = if loft.centerline().descends() { -1.0 } else { 1.0 };
+                SweepRate { dz: down * loft.centerline().tangent(si).z, bend: None }
+            }
             FrameMode::RotationMinimising => {
                 let kappa = loft.centerline().curvature(si);
                 let bend = (kappa > 0.0).then(|| {

@@ -349,6 +349,7 @@ fn patient_crescent_keeps_the_measured_lumen_area() {
         frame: FrameMode::RotationMinimising,
         wall_thickness: Some(1.0),
         ilt_crescent: Some((0.0, 240f64.to_radians())),
+        profile_axis: Default::default(),
     };
     let mut warnings = Vec::new();
     let (loft, stack) = cases::patient(&input, Interp::Pchip, &tol(), &mut warnings).unwrap();

@@ -506,8 +506,9 @@ def patient(centerline: Any, wall_area: Any, lumen_area: Any, **options: Any) ->
         lumen_area: the same for the lumen.
         **options: the CLI's ``aneumesh patient`` flags with ``_`` for ``-``: ``normal``
             (``"tangent"`` or ``"z"``), ``wall_thickness``, ``smooth``, ``wall_area_scale``,
-            ``lumen_area_scale``, ``ilt_angle``, ``ilt_width``, and the options of every mode
-            (see :func:`sections`).
+            ``lumen_area_scale``, ``ilt_angle``, ``ilt_width``, ``profile_axis``
+            (``"arc-length"``, or ``"z"`` for AneuPy's rule: radii read at each centerline
+            point's z), and the options of every mode (see :func:`sections`).
 
     Raises ValueError (bad input, naming the field), GeometryError, or OSError.
     """

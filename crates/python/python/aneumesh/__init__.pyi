@@ -202,6 +202,7 @@ def patient(
     lumen_area_scale: float = ...,
     ilt_angle: float = ...,
     ilt_width: float = ...,
+    profile_axis: Literal["arc-length", "z"] = ...,
     formats: Sequence[str] = ...,
     volume: Literal["tet4", "tet10", "hex8"] = ...,
     wall_layers: int = ...,
