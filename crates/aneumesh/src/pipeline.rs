@@ -95,11 +95,19 @@ fn commit(out: &OutputSet, dir: &Path) -> Result<()> {
     out.commit(dir).map(|_| ()).map_err(|e| Error::Io(format!("writing {}: {e}", dir.display())))
 }
 
+/// The most worker threads a request may ask for.
+pub const MAX_THREADS: usize = 1024;
+
 /// A local pool of `threads` workers (rayon's default, one per core, when not given) rather
 /// than the global one, so the thread count is exactly what was asked for.
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     if threads == Some(0) {
         return Err(Error::Input("threads = 0: give at least 1 thread".into()));
+    }
+    // Each worker is an OS thread with its own stack: a typo such as 100000 would take minutes
+    // to start and gain nothing, so the count is refused past what any machine can use.
+    if let Some(n) = threads.filter(|&n| n > MAX_THREADS) {
+        return Err(Error::Input(format!("threads = {n}: give at most {MAX_THREADS} threads")));
     }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))

@@ -121,6 +121,8 @@ fn errors_are_input_or_geometry() {
     assert!(matches!(build(&bad), Err(Error::Input(m)) if m.starts_with("radius_dilated = -3")));
     let no_threads = Request { options: Options { threads: Some(0), ..coarse() }, ..bad.clone() };
     assert!(matches!(build(&no_threads), Err(Error::Input(m)) if m.contains("threads")));
+    let too_many = Request { options: Options { threads: Some(100_000), ..coarse() }, ..bad.clone() };
+    assert!(matches!(build(&too_many), Err(Error::Input(m)) if m.contains("at most 1024")));
     // A tube of radius 15 around a bend of radius 10 folds: a geometry error, not a panic.
     let stations: Vec<serde_json::Value> = (0..5)
         .map(|i| {
