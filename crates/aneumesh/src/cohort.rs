@@ -60,6 +60,7 @@ pub fn load(spec_path: &Path) -> Result<LoadedSpec> {
                 sources,
             );
             p.normal = b.normal;
+            p.profile_axis = b.profile_axis;
             Some(p)
         }
         None => None,

@@ -99,5 +99,6 @@ pub use manifest::{manifest_csv, manifest_json, merge, parse_manifest_json, Row,
 pub use shard::{parse_shard, shard_cases, shard_from_env, Shard};
 pub use spec::{
     case_id, parse_spec, parse_table, spec_hash, validate, Base, Design, Element, Format, FrameMode, Mode, Named,
-    Outputs, Param, Params, RegionSet, Spec, TableRow, IDEALIZED_PARAMETERS, MAX_COUNT, PATIENT_PARAMETERS,
+    Outputs, Param, Params, ProfileAxis, RegionSet, Spec, TableRow, IDEALIZED_PARAMETERS, MAX_COUNT,
+    PATIENT_PARAMETERS,
 };

@@ -41,7 +41,7 @@ pub const PATIENT_PARAMETERS: [&str; 6] =
 pub use aneumesh_core::Named;
 pub use aneumesh_io::Format;
 pub use centerline::FrameMode;
-pub use sweep::cases::RegionSet;
+pub use sweep::cases::{ProfileAxis, RegionSet};
 pub use tetmesh::Element;
 
 /// Idealized geometry from parameters, or variations of one patient's centerline and areas.
@@ -117,6 +117,8 @@ pub struct Base {
     pub wall_area: String,
     pub lumen_area: String,
     pub normal: FrameMode,
+    /// What the area profiles' length column is read against (the CLI's `--profile-axis`).
+    pub profile_axis: ProfileAxis,
 }
 
 /// What each case writes. `None` and empty mean "the tool's default" (the CLI applies it).
@@ -196,12 +198,17 @@ impl Spec {
             })
             .collect();
         let base = self.base.as_ref().map(|b| {
-            json!({
+            let mut v = json!({
                 "centerline": b.centerline,
                 "wall_area": b.wall_area,
                 "lumen_area": b.lumen_area,
                 "normal": b.normal.name(),
-            })
+            });
+            // Only when not the default, so the specs written before it existed keep their hash.
+            if b.profile_axis != ProfileAxis::ArcLength {
+                v["profile_axis"] = json!(b.profile_axis.name());
+            }
+            v
         });
         let o = &self.outputs;
         json!({
@@ -480,7 +487,7 @@ fn parse_param(field: &str, j: &Json) -> Result<Param, SpecError> {
 
 fn parse_base(j: &Json) -> Result<Base, SpecError> {
     let e = as_object(j, "base")?;
-    check_keys(e, "base.", &["centerline", "wall_area", "lumen_area", "normal"])?;
+    check_keys(e, "base.", &["centerline", "wall_area", "lumen_area", "normal", "profile_axis"])?;
     let path = |k: &str| -> Result<String, SpecError> {
         let f = format!("base.{k}");
         match get(e, k) {
@@ -501,7 +508,17 @@ fn parse_base(j: &Json) -> Result<Base, SpecError> {
         Some(v) => named(v, "base.normal")?,
         None => FrameMode::RotationMinimising,
     };
-    Ok(Base { centerline: path("centerline")?, wall_area: path("wall_area")?, lumen_area: path("lumen_area")?, normal })
+    let profile_axis = match get(e, "profile_axis") {
+        Some(v) => named(v, "base.profile_axis")?,
+        None => ProfileAxis::ArcLength,
+    };
+    Ok(Base {
+        centerline: path("centerline")?,
+        wall_area: path("wall_area")?,
+        lumen_area: path("lumen_area")?,
+        normal,
+        profile_axis,
+    })
 }
 
 fn parse_outputs(j: &Json) -> Result<Outputs, SpecError> {

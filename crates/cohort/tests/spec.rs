@@ -309,3 +309,25 @@ fn case_ids_are_padded_to_the_count() {
     assert_eq!(case_id(6, 1000), "case_0007");
     assert_eq!(case_id(999, 1000), "case_1000");
 }
+
+/// `base.profile_axis` chooses AneuPy's z rule for every case; absent, it is the arc-length
+/// rule and the spec's hash is the one it had before the key existed.
+#[test]
+fn patient_base_profile_axis() {
+    let spec = |extra: &str| {
+        format!(
+            r#"{{"mode": "patient", "count": 2,
+                "base": {{"centerline": "cl.txt", "wall_area": "w.txt", "lumen_area": "l.txt"{extra}}},
+                "parameters": {{"wall_thickness": 1.5}}}}"#
+        )
+    };
+    let plain = parse_spec(&spec("")).unwrap();
+    assert_eq!(plain.base.as_ref().unwrap().profile_axis, ProfileAxis::ArcLength);
+    let z = parse_spec(&spec(r#", "profile_axis": "z""#)).unwrap();
+    assert_eq!(z.base.as_ref().unwrap().profile_axis, ProfileAxis::Z);
+    assert_ne!(spec_hash(&plain, None), spec_hash(&z, None));
+    let explicit = parse_spec(&spec(r#", "profile_axis": "arc-length""#)).unwrap();
+    assert_eq!(spec_hash(&plain, None), spec_hash(&explicit, None));
+    let e = parse_spec(&spec(r#", "profile_axis": "height""#)).unwrap_err().to_string();
+    assert!(e.contains("base.profile_axis") && e.contains("arc-length, z"), "{e}");
+}
