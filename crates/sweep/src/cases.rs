@@ -524,6 +524,9 @@ fn profile(
     Ok(Profile { s, r })
 }
 
+/// Station arc lengths, and the (outer, lumen) radii at each.
+type StationRadii = (Vec<f64>, Vec<(f64, f64)>);
+
 /// Stations at every profile row (the rows of both profiles, merged) and their (outer, lumen)
 /// radii, the profiles interpolated by `interp` between their own rows.
 fn arc_length_radii(
@@ -532,7 +535,7 @@ fn arc_length_radii(
     interp: Interp,
     tol: &Tolerances,
     warnings: &mut Vec<String>,
-) -> Result<(Vec<f64>, Vec<(f64, f64)>), SweepError> {
+) -> Result<StationRadii, SweepError> {
     let wall = profile("wall_area", &p.wall_area, length, tol, warnings)?;
     let lumen = profile("lumen_area", &p.lumen_area, length, tol, warnings)?;
     let mut s: Vec<f64> = wall.s.iter().chain(&lumen.s).copied().collect();
@@ -546,11 +549,7 @@ fn arc_length_radii(
 
 /// AneuPy's rule ([`ProfileAxis::Z`]): a station at every centerline point, its radii read at
 /// the z coordinate of its centre.
-fn z_radii(
-    p: &PatientInput,
-    cl: &Centerline,
-    warnings: &mut Vec<String>,
-) -> Result<(Vec<f64>, Vec<(f64, f64)>), SweepError> {
+fn z_radii(p: &PatientInput, cl: &Centerline, warnings: &mut Vec<String>) -> Result<StationRadii, SweepError> {
     let length = cl.length();
     let wall = ZProfile::new("wall_area", &p.wall_area, length, warnings)?;
     let lumen = ZProfile::new("lumen_area", &p.lumen_area, length, warnings)?;
@@ -560,7 +559,7 @@ fn z_radii(
         let z = cl.point(si).z;
         let (outer, inner) = (wall.radius(z), lumen.radius(z));
         for (field, r) in [("wall_area", outer), ("lumen_area", inner)] {
-            if !(r > 0.0) {
+            if r.is_nan() || r <= 0.0 {
                 return Err(SweepError::input(
                     field,
                     format!("{r:.4} mm"),
@@ -594,7 +593,7 @@ impl ZProfile {
             ));
         }
         for (i, &(l, a)) in rows.iter().enumerate() {
-            if !l.is_finite() || !(a.is_finite() && a >= 0.0) {
+            if !(l.is_finite() && a.is_finite() && a >= 0.0) {
                 return Err(SweepError::input(
                     format!("{field} row {}", i + 1),
                     format!("{l}, {a}"),
@@ -617,7 +616,7 @@ impl ZProfile {
             ));
         }
         let max = sorted[sorted.len() - 1].0;
-        if !(max > 0.0) {
+        if max.is_nan() || max <= 0.0 {
             return Err(SweepError::input(
                 field,
                 max,
