@@ -45,12 +45,15 @@ mod stl;
 pub mod volume;
 mod vtk;
 mod vtkdata;
+mod vtp_data;
+pub mod vtp_read;
 
 pub use format::Format;
 pub use obj::obj;
 pub use output::{FileNameError, OutputSet};
 pub use stl::{stl_ascii, stl_binary};
 pub use vtk::{vtk_legacy, vtp};
+pub use vtp_read::{read_vtp, DataArray, PolyData, VtpError};
 
 /// What a writer needs to know about one region surface.
 #[derive(Clone, Copy)]
