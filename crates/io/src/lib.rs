@@ -8,6 +8,8 @@
 //! snappyHexMesh reads patches), Wavefront OBJ with one group per face tag, legacy VTK and VTK
 //! XML PolyData (`.vtp`) with the `ModelFaceID`, `GlobalNodeID` and `GlobalElementID` arrays
 //! that SimVascular and svMultiPhysics read (each checked by hand to load in VTK 9.7).
+//! One reader goes the other way: [`read_vtp`] reads VMTK centerlines (VTK XML PolyData
+//! polylines with point and cell arrays) in every layout VTK's XML writer produces.
 //!
 //! Architecture invariant: this crate and the CLI are the only crates that touch files. The
 //! writers themselves are pure functions from a [`Surface`] to bytes, so they can be tested

@@ -32,7 +32,7 @@ impl Ty {
             "UInt16" | "UnsignedShort" => Ty::U16,
             "Int32" | "Int" => Ty::I32,
             "UInt32" | "UnsignedInt" => Ty::U32,
-            "Int64" | "Long" | "IdType" => Ty::I64,
+            "Int64" | "Long" => Ty::I64,
             "UInt64" | "UnsignedLong" => Ty::U64,
             "Float32" | "Float" => Ty::F32,
             "Float64" | "Double" => Ty::F64,
