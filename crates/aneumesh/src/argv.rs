@@ -51,6 +51,20 @@ pub(crate) fn model(a: &mut Vec<String>, m: &ModelRequest) {
                 push(a, "profile_axis", p.profile_axis.name());
             }
         }
+        ModelRequest::Vmtk(v) => {
+            push(a, "centerlines", &v.label);
+            if v.radius_array != crate::request::VMTK_RADIUS_ARRAY {
+                push(a, "radius_array", &v.radius_array);
+            }
+            if v.line != 0 {
+                push(a, "line", v.line);
+            }
+            if v.radius_scale != 1.0 {
+                push(a, "radius_scale", v.radius_scale);
+            }
+            push(a, "normal", v.normal.name());
+            push_opt(a, "wall_thickness", v.wall_thickness);
+        }
     }
 }
 

@@ -2,7 +2,7 @@
 //! region naming, the report's record of the inputs, and warnings. Every failure names the
 //! field and the value.
 
-use crate::request::{Idealized, Options, Patient};
+use crate::request::{Idealized, Options, Patient, Vmtk};
 use crate::{Error, Result};
 use aneumesh_core::Tolerances;
 use centerline::FrameMode;
@@ -141,6 +141,39 @@ fn descriptor_case(a: &Idealized, p: &IdealizedParams, o: &Options) -> Result<Ca
         "regions": crate::names::Named::name(a.regions),
     });
     Ok(Case { mode: "idealized", inputs, loft, stack: a.regions.stack(), names: a.regions, warnings: Vec::new() })
+}
+
+/// `vmtk`: a station at every point of the chosen polyline, the lumen radius the array's value
+/// times the scale, a wall of constant thickness outside it when asked for.
+pub fn vmtk(v: &Vmtk, o: &Options) -> Result<Case> {
+    if !(v.radius_scale.is_finite() && v.radius_scale > 0.0) {
+        return Err(Error::Input(format!("radius_scale = {}: must be a positive factor", v.radius_scale)));
+    }
+    let input = cases::RadiusInput {
+        centerline: v.centerline.iter().map(|p| DVec3::from_array(*p)).collect(),
+        radius: v.radius.iter().map(|r| r * v.radius_scale).collect(),
+        frame: v.normal,
+        wall_thickness: v.wall_thickness,
+    };
+    let (loft, stack) = cases::centerline_radii(&input, o.interp).map_err(|e| Error::from(e).prefixed(&v.label))?;
+    let mut warnings = Vec::new();
+    if v.lines > 1 {
+        warnings.push(format!(
+            "{}: the file has {} polylines; line {} was used (branched models need the branch tree, not built yet)",
+            v.label, v.lines, v.line
+        ));
+    }
+    let inputs = json!({
+        "centerlines": v.label,
+        "centerline_points": v.centerline.len(),
+        "lines": v.lines,
+        "line": v.line,
+        "radius_array": v.radius_array,
+        "radius_scale": v.radius_scale,
+        "normal": if v.normal == FrameMode::FixedZ { "z" } else { "tangent" },
+        "wall_thickness": v.wall_thickness,
+    });
+    Ok(Case { mode: "vmtk", inputs, loft, stack, names: RegionSet::Layered, warnings })
 }
 
 /// `patient`: the centerline and the two area profiles, scaled as asked.

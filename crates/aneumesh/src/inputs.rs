@@ -64,7 +64,8 @@ pub(crate) fn model_from_json(mode: &str, mut f: Fields) -> Result<ModelRequest>
             }))
         }
         "patient" => patient_from_json(f).map(ModelRequest::Patient),
-        m => Err(Error::Input(format!("mode = {m:?}: use \"idealized\", \"sections\" or \"patient\""))),
+        "vmtk" => vmtk_from_json(f).map(ModelRequest::Vmtk),
+        m => Err(Error::Input(format!("mode = {m:?}: use \"idealized\", \"sections\", \"patient\" or \"vmtk\""))),
     }
 }
 
@@ -86,6 +87,19 @@ pub(crate) fn model_with_json(model: &ModelRequest, f: Fields) -> Result<ModelRe
         ModelRequest::Patient(_) => {
             base.extend(f);
             model_from_json("patient", base)
+        }
+        ModelRequest::Vmtk(v) => {
+            // The file's data are re-read when the file or its line or array change.
+            let keep = ["label", "centerline", "radius", "lines"];
+            let rereads = f.contains_key("centerlines") || f.contains_key("line") || f.contains_key("radius_array");
+            if !rereads {
+                base.extend(f);
+                return crate::request::from_value(base.into(), "vmtk").map(ModelRequest::Vmtk);
+            }
+            base.retain(|k, _| !keep.contains(&k.as_str()));
+            base.insert("centerlines".into(), Value::from(v.label.clone()));
+            base.extend(f);
+            model_from_json("vmtk", base)
         }
     }
 }
@@ -136,4 +150,77 @@ fn patient_from_json(mut f: Fields) -> Result<Patient> {
     p.ilt_width = r.ilt_width;
     p.profile_axis = r.profile_axis.unwrap_or_default();
     Ok(p)
+}
+
+/// One polyline of a VMTK centerlines file and the named point array along it: (points,
+/// radius values, number of polylines in the file).
+pub fn read_vmtk(path: &Path, radius_array: &str, line: usize) -> Result<(Vec<[f64; 3]>, Vec<f64>, usize)> {
+    let what = format!("centerlines = {}", path.display());
+    let bytes = std::fs::read(path).map_err(|e| Error::Input(format!("{what}: cannot be read: {e}")))?;
+    let data = aneumesh_io::read_vtp(&bytes).map_err(|e| Error::Input(format!("{what}: {e}")))?;
+    let lines = data.lines.len();
+    let ids = data
+        .lines
+        .get(line)
+        .ok_or_else(|| Error::Input(format!("line = {line}: {what} has {lines} polylines (numbered from 0)")))?;
+    let names: Vec<&str> = data.point_arrays.iter().map(|a| a.name.as_str()).collect();
+    let array = data.point_arrays.iter().find(|a| a.name == radius_array).ok_or_else(|| {
+        Error::Input(format!(
+            "radius_array = {radius_array:?}: {what} has no such point array (it has: {})",
+            names.join(", ")
+        ))
+    })?;
+    if array.components != 1 {
+        return Err(Error::Input(format!(
+            "radius_array = {radius_array:?}: has {} components; a radius has one",
+            array.components
+        )));
+    }
+    let mut points = Vec::with_capacity(ids.len());
+    let mut radius = Vec::with_capacity(ids.len());
+    for &i in ids {
+        let (Some(p), Some(&r)) = (data.points.get(i as usize), array.values.get(i as usize)) else {
+            return Err(Error::Input(format!("{what}: line {line} names point {i}, which the file does not have")));
+        };
+        points.push(p.to_array());
+        radius.push(r);
+    }
+    Ok((points, radius, lines))
+}
+
+fn vmtk_from_json(mut f: Fields) -> Result<crate::request::Vmtk> {
+    let label = match f.remove("centerlines") {
+        Some(Value::String(p)) => p,
+        Some(v) => {
+            return Err(Error::Input(format!("centerlines = {v}: give the path of a VMTK centerlines file (.vtp)")))
+        }
+        None => {
+            return Err(Error::Input("centerlines: missing; give the path of a VMTK centerlines file (.vtp)".into()))
+        }
+    };
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Rest {
+        radius_array: Option<String>,
+        line: Option<usize>,
+        radius_scale: Option<f64>,
+        #[serde(default, with = "crate::names::serde_named_opt")]
+        normal: Option<centerline::FrameMode>,
+        wall_thickness: Option<f64>,
+    }
+    let r: Rest = from_value(f.into(), "vmtk")?;
+    let radius_array = r.radius_array.unwrap_or_else(|| crate::request::VMTK_RADIUS_ARRAY.to_string());
+    let line = r.line.unwrap_or(0);
+    let (centerline, radius, lines) = read_vmtk(Path::new(&label), &radius_array, line)?;
+    Ok(crate::request::Vmtk {
+        label,
+        centerline,
+        radius,
+        lines,
+        line,
+        radius_array,
+        radius_scale: r.radius_scale.unwrap_or(1.0),
+        normal: r.normal.unwrap_or(centerline::FrameMode::RotationMinimising),
+        wall_thickness: r.wall_thickness,
+    })
 }

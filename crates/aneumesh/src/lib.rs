@@ -52,7 +52,9 @@ pub use error::{Error, Result};
 pub use names::Named;
 pub use pipeline::{build, build_here, thread_pool, Build, RegionSurface};
 pub use report::Report;
-pub use request::{Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request, Sections};
+pub use request::{
+    Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request, Sections, Vmtk, VMTK_RADIUS_ARRAY,
+};
 /// What a patient's area profiles are read against.
 pub use sweep::cases::ProfileAxis;
 /// Region naming schemes of the idealized mode.

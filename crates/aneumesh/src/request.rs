@@ -37,6 +37,8 @@ pub enum ModelRequest {
     Sections(Sections),
     /// A patient's centerline and area profiles.
     Patient(Patient),
+    /// A VMTK centerline with its radius array.
+    Vmtk(Vmtk),
 }
 
 impl ModelRequest {
@@ -46,6 +48,7 @@ impl ModelRequest {
             ModelRequest::Idealized(_) => "idealized",
             ModelRequest::Sections(_) => "sections",
             ModelRequest::Patient(_) => "patient",
+            ModelRequest::Vmtk(_) => "vmtk",
         }
     }
 }
@@ -187,6 +190,32 @@ pub struct Patient {
     #[serde(with = "serde_named")]
     pub profile_axis: ProfileAxis,
 }
+
+/// `vmtk`: one polyline of a VMTK centerlines file (`vmtkcenterlines`, VTK XML PolyData) and
+/// the radius array along it; the lumen radius at each point is the array's value times
+/// `radius_scale`, and a wall of `wall_thickness` may be put outside it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)] // the flags of the same names document them
+pub struct Vmtk {
+    /// Where the centerlines came from (a path), recorded in the report and used by
+    /// [`Request::to_argv`].
+    pub label: String,
+    /// The chosen polyline's points (mm) and the radius array's values at them.
+    pub centerline: Vec<[f64; 3]>,
+    pub radius: Vec<f64>,
+    /// How many polylines the file has (the report says which one was used).
+    pub lines: usize,
+    pub line: usize,
+    pub radius_array: String,
+    pub radius_scale: f64,
+    #[serde(with = "serde_named")]
+    pub normal: FrameMode,
+    pub wall_thickness: Option<f64>,
+}
+
+/// VMTK's name of the radius array of `vmtkcenterlines`.
+pub const VMTK_RADIUS_ARRAY: &str = "MaximumInscribedSphereRadius";
 
 /// Labels of a patient's three inputs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -37,6 +37,8 @@ pub enum Command {
     Sections(SectionsArgs),
     /// Patient-specific model from a centerline and wall-area / lumen-area profiles.
     Patient(PatientArgs),
+    /// A vessel from a VMTK centerlines file (vmtkcenterlines' VTK XML PolyData) and its radius array.
+    Vmtk(VmtkArgs),
     /// A population of models from a spec (ranges, distributions or a table; random, Latin hypercube or Sobol), in parallel, optionally one shard of it.
     Cohort(CohortArgs),
     /// Render preview.png of a finished case folder (needs its report.json and STL surfaces).
@@ -234,6 +236,30 @@ pub struct PatientArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct VmtkArgs {
+    /// VMTK centerlines (.vtp, VTK XML PolyData as vmtkcenterlines writes it: ascii, binary or appended, zlib or not) [mm].
+    #[arg(long, value_name = "FILE")]
+    pub centerlines: PathBuf,
+    /// The point array that holds the lumen radius.
+    #[arg(long, default_value = aneumesh::VMTK_RADIUS_ARRAY)]
+    pub radius_array: String,
+    /// Multiply the radius array by this factor (the inscribed sphere underestimates an elliptic lumen).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub radius_scale: f64,
+    /// Which polyline of the file (0 = the first); one vessel until branched models exist.
+    #[arg(long, default_value_t = 0)]
+    pub line: usize,
+    /// Section orientation: perpendicular to the centerline (rotation-minimising frame) or horizontal.
+    #[arg(long, value_parser = choice::<FrameMode>(), default_value = "tangent")]
+    pub normal: FrameMode,
+    /// A wall of this thickness outside the lumen [mm]; without it the model is the lumen alone.
+    #[arg(long = "wall-thickness", allow_negative_numbers = true)]
+    pub wall_thickness: Option<f64>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+#[derive(Args, Debug)]
 pub struct Common {
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out")]
@@ -365,6 +391,7 @@ pub fn request(c: &Command) -> Result<(Request, &Common), Error> {
             (ModelRequest::Sections(aneumesh::Sections { label: a.config.display().to_string(), text }), &a.common)
         }
         Command::Patient(a) => (ModelRequest::Patient(patient(a)?), &a.common),
+        Command::Vmtk(a) => (ModelRequest::Vmtk(vmtk(a)?), &a.common),
         _ => return Err(Error::Input("not a single-run subcommand".into())),
     };
     Ok((Request { model, options: options(common) }, common))
@@ -422,6 +449,21 @@ fn patient(a: &PatientArgs) -> Result<aneumesh::Patient, Error> {
     p.ilt_width = a.crescent.ilt_width;
     p.profile_axis = a.profile_axis;
     Ok(p)
+}
+
+fn vmtk(a: &VmtkArgs) -> Result<aneumesh::Vmtk, Error> {
+    let (centerline, radius, lines) = aneumesh::inputs::read_vmtk(&a.centerlines, &a.radius_array, a.line)?;
+    Ok(aneumesh::Vmtk {
+        label: a.centerlines.display().to_string(),
+        centerline,
+        radius,
+        lines,
+        line: a.line,
+        radius_array: a.radius_array.clone(),
+        radius_scale: a.radius_scale,
+        normal: a.normal,
+        wall_thickness: a.wall_thickness,
+    })
 }
 
 /// The library's options from the common flags. A preview without a title is titled with the
@@ -565,6 +607,28 @@ mod tests {
             let text = std::fs::read_to_string(&path).unwrap();
             let model = ModelRequest::Sections(aneumesh::Sections { label: path, text });
             round_trip(&Request { model, options: Options { segments: Some(32), ..Options::default() } });
+        }
+    }
+
+    #[test]
+    fn vmtk_requests_round_trip() {
+        let path = format!("{}/../io/tests/fixtures/vtp/appended_raw_zlib.vtp", env!("CARGO_MANIFEST_DIR"));
+        for (line, array, scale, wall) in
+            [(0, aneumesh::VMTK_RADIUS_ARRAY, 1.0, None), (1, "MaximumInscribedSphereRadius", 0.9, Some(1.5))]
+        {
+            let (centerline, radius, lines) = aneumesh::inputs::read_vmtk(Path::new(&path), array, line).unwrap();
+            let v = aneumesh::Vmtk {
+                label: path.clone(),
+                centerline,
+                radius,
+                lines,
+                line,
+                radius_array: array.to_string(),
+                radius_scale: scale,
+                normal: FrameMode::RotationMinimising,
+                wall_thickness: wall,
+            };
+            round_trip(&Request { model: ModelRequest::Vmtk(v), options: unusual_options() });
         }
     }
 

@@ -744,3 +744,68 @@ pub fn patient(
     };
     Ok((loft, stack))
 }
+
+/// A vessel given by its centerline and the lumen radius at every centerline point (VMTK's
+/// `MaximumInscribedSphereRadius`, already scaled), with an optional wall of constant thickness
+/// outside the lumen.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadiusInput {
+    pub centerline: Vec<DVec3>,
+    /// Lumen radius at each centerline point, mm.
+    pub radius: Vec<f64>,
+    pub frame: FrameMode,
+    /// A wall of this thickness outside the lumen; `None` models the lumen alone.
+    pub wall_thickness: Option<f64>,
+}
+
+/// The loft of a [`RadiusInput`]: a station at every centerline point (the interpolating
+/// spline passes through them), the lumen a circle of the point's radius, the wall one
+/// thickness outside it.
+pub fn centerline_radii(input: &RadiusInput, interp: Interp) -> Result<(Loft, LayerStack), SweepError> {
+    let n = input.centerline.len();
+    if n < 2 {
+        return Err(SweepError::input("centerline", format!("{n} points"), "a centerline needs at least 2 points"));
+    }
+    if input.radius.len() != n {
+        return Err(SweepError::input(
+            "radius",
+            format!("{} values", input.radius.len()),
+            format!("give one radius per centerline point ({n})"),
+        ));
+    }
+    if let Some((i, r)) = input.radius.iter().enumerate().find(|(_, r)| !(r.is_finite() && **r > 0.0)) {
+        return Err(SweepError::input(
+            format!("radius at point {}", i + 1),
+            r,
+            "each lumen radius must be a positive number of mm",
+        ));
+    }
+    if let Some(t) = input.wall_thickness {
+        positive("wall_thickness", t)?;
+    }
+    let cl = if n == 2 {
+        Centerline::straight(input.centerline[0], input.centerline[1])
+    } else {
+        Centerline::interpolate(&input.centerline)
+    }
+    .map_err(|e| SweepError::input("centerline", "", e.to_string()))?;
+    let stations = cl
+        .knot_arc_lengths()
+        .iter()
+        .zip(&input.radius)
+        .enumerate()
+        .map(|(i, (&s, &r))| {
+            let mut boundaries = vec![Shape::Circle { radius: r }];
+            if let Some(t) = input.wall_thickness {
+                boundaries.push(Shape::Circle { radius: r + t });
+            }
+            Station { name: format!("point {}", i + 1), s, center: DVec2::ZERO, boundaries }
+        })
+        .collect();
+    let loft = Loft::new(cl, input.frame, stations, interp)?;
+    let stack = match input.wall_thickness {
+        Some(_) => LayerStack::known(vec![0, 1], vec![Region::Lumen, Region::Wall]),
+        None => LayerStack::known(vec![0], vec![Region::Lumen]),
+    };
+    Ok((loft, stack))
+}

@@ -53,6 +53,7 @@ __all__ = [
     "idealized",
     "sections",
     "patient",
+    "vmtk",
     "cohort",
     "build",
     "__version__",
@@ -515,6 +516,22 @@ def patient(centerline: Any, wall_area: Any, lumen_area: Any, **options: Any) ->
     fields = {"centerline": _path_or_data(centerline), "wall_area": _path_or_data(wall_area),
               "lumen_area": _path_or_data(lumen_area), **options}
     return build(_request("patient", fields))
+
+
+def vmtk(centerlines: Any, **options: Any) -> Model:
+    """A vessel from a VMTK centerlines file (``vmtkcenterlines``' VTK XML PolyData) and its
+    radius array.
+
+    Args:
+        centerlines: the path of the .vtp file (ascii, binary or appended; zlib or not).
+        **options: the CLI's ``aneumesh vmtk`` flags with ``_`` for ``-``: ``radius_array``
+            (default ``"MaximumInscribedSphereRadius"``), ``radius_scale``, ``line`` (which
+            polyline, from 0), ``normal``, ``wall_thickness`` (a wall outside the lumen), and
+            the options of every mode (see :func:`sections`).
+
+    Raises ValueError (bad input, naming the field), GeometryError, or OSError.
+    """
+    return build(_request("vmtk", {"centerlines": _readable(centerlines), **options}))
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ __all__ = [
     "idealized",
     "sections",
     "patient",
+    "vmtk",
     "cohort",
     "build",
     "__version__",
@@ -226,6 +227,38 @@ def patient(
 ) -> Model:
     """A patient model from a centerline (n, 3) and (length, area) profiles (m, 2), arrays
     or file paths. Raises ValueError, GeometryError or OSError."""
+
+def vmtk(
+    centerlines: PathLike,
+    *,
+    radius_array: str = ...,
+    radius_scale: float = ...,
+    line: int = ...,
+    normal: Literal["tangent", "z"] = ...,
+    wall_thickness: float = ...,
+    formats: Sequence[str] = ...,
+    volume: Literal["tet4", "tet10", "hex8"] = ...,
+    wall_layers: int = ...,
+    ilt_layers: int = ...,
+    bl_first_height: float = ...,
+    bl_growth: float = ...,
+    bl_count: int = ...,
+    binary: bool = ...,
+    stl_ascii: bool = ...,
+    vtp_binary: bool = ...,
+    edge_length: float = ...,
+    segments: int = ...,
+    chord_tol: float = ...,
+    extend_inlet: float = ...,
+    extend_outlet: float = ...,
+    ilt_cutoff: float = ...,
+    interp: Literal["pchip", "c2"] = ...,
+    threads: int = ...,
+    preview: bool = ...,
+    preview_title: str = ...,
+) -> Model:
+    """A vessel from a VMTK centerlines file and its radius array. Raises ValueError,
+    GeometryError or OSError."""
 
 def cohort(spec: PathLike) -> Iterator[Case]:
     """The cases of a cohort spec, in case order (each built by Case.build())."""
