@@ -65,7 +65,7 @@ pub(crate) fn model_from_json(mode: &str, mut f: Fields) -> Result<ModelRequest>
         }
         "patient" => patient_from_json(f).map(ModelRequest::Patient),
         "vmtk" => vmtk_from_json(f).map(ModelRequest::Vmtk),
-        m => Err(Error::Input(format!("mode = {m:?}: use \"idealized\", \"sections\", \"patient\" or \"vmtk\""))),
+        m => Err(Error::Input(format!("mode = {m:?}: use {}", crate::request::MODES))),
     }
 }
 

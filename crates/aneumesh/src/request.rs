@@ -334,17 +334,18 @@ fn option_keys() -> Vec<String> {
 
 impl Request {
     /// A request from one flat JSON object, the form of the Python package's keyword arguments:
-    /// `{"mode": "idealized" | "sections" | "patient", ...}` with the mode's fields and the
-    /// options side by side, named as the CLI's flags with `_`. Patient data are arrays of rows
-    /// or paths; a sections `config` is an object or a path; an idealized `config` (or
-    /// `config_file`) is a path to AneuPy's JSON, whose values the given fields override. Reading
-    /// those paths is the only file access of the library outside [`crate::Build::write`].
+    /// `{"mode": "idealized" | "sections" | "patient" | "vmtk", ...}` with the mode's fields and
+    /// the options side by side, named as the CLI's flags with `_`. Patient data are arrays of
+    /// rows or paths; a sections `config` is an object or a path; an idealized `config` (or
+    /// `config_file`) is a path to AneuPy's JSON, whose values the given fields override; vmtk's
+    /// `centerlines` is the path of the .vtp file. Reading those paths is the only file access
+    /// of the library outside [`crate::Build::write`].
     pub fn from_json(text: &str) -> Result<Request> {
         let mut obj = parse_object(text)?;
         let mode = match obj.remove("mode") {
             Some(serde_json::Value::String(m)) => m,
-            Some(v) => return Err(Error::Input(format!("mode = {v}: use \"idealized\", \"sections\" or \"patient\""))),
-            None => return Err(Error::Input("mode: missing; use \"idealized\", \"sections\" or \"patient\"".into())),
+            Some(v) => return Err(Error::Input(format!("mode = {v}: use {MODES}"))),
+            None => return Err(Error::Input(format!("mode: missing; use {MODES}"))),
         };
         let (model_fields, option_fields) = split_options(obj);
         let options: Options = from_value(option_fields.into(), "options")?;
@@ -381,6 +382,9 @@ impl Request {
         a
     }
 }
+
+/// The modes of a JSON request, for messages.
+pub(crate) const MODES: &str = "\"idealized\", \"sections\", \"patient\" or \"vmtk\"";
 
 fn parse_object(text: &str) -> Result<serde_json::Map<String, serde_json::Value>> {
     match serde_json::from_str(text) {
