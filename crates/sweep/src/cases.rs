@@ -443,13 +443,7 @@ fn profile(
     tol: &Tolerances,
     warnings: &mut Vec<String>,
 ) -> Result<Profile, SweepError> {
-    if rows.len() < 2 {
-        return Err(SweepError::input(
-            field,
-            format!("{} rows", rows.len()),
-            "an area profile needs at least 2 rows of `length, area`",
-        ));
-    }
+    at_least_two_rows(field, rows)?;
     for (i, &(l, a)) in rows.iter().enumerate() {
         if !l.is_finite() {
             return Err(SweepError::input(format!("{field} row {}", i + 1), l, "length must be finite"));
@@ -527,6 +521,18 @@ fn profile(
 /// Station arc lengths, and the (outer, lumen) radii at each.
 type StationRadii = (Vec<f64>, Vec<(f64, f64)>);
 
+/// Both rules need at least two rows to interpolate between.
+fn at_least_two_rows(field: &str, rows: &[(f64, f64)]) -> Result<(), SweepError> {
+    if rows.len() < 2 {
+        return Err(SweepError::input(
+            field,
+            format!("{} rows", rows.len()),
+            "an area profile needs at least 2 rows of `length, area`",
+        ));
+    }
+    Ok(())
+}
+
 /// Stations at every profile row (the rows of both profiles, merged) and their (outer, lumen)
 /// radii, the profiles interpolated by `interp` between their own rows.
 fn arc_length_radii(
@@ -585,13 +591,7 @@ struct ZProfile {
 
 impl ZProfile {
     fn new(field: &str, rows: &[(f64, f64)], length: f64, warnings: &mut Vec<String>) -> Result<ZProfile, SweepError> {
-        if rows.len() < 2 {
-            return Err(SweepError::input(
-                field,
-                format!("{} rows", rows.len()),
-                "an area profile needs at least 2 rows of `length, area`",
-            ));
-        }
+        at_least_two_rows(field, rows)?;
         for (i, &(l, a)) in rows.iter().enumerate() {
             if !(l.is_finite() && a.is_finite() && a >= 0.0) {
                 return Err(SweepError::input(
