@@ -246,11 +246,10 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         None => Vec::new(),
     };
     let t_encode = t0.elapsed();
-    let meshes: Vec<TriMesh> = surfaces.iter().map(|s| s.mesh.clone()).collect();
     let mut report = report::layered(&report::Measured {
         case,
         model: &model,
-        meshes: &meshes,
+        surfaces: &surfaces,
         files: &region_files,
         volume: volume.as_ref().map(|v| (v, volume_files.as_slice())),
         res: &res,

@@ -352,7 +352,7 @@ impl Report {
 pub(crate) struct Measured<'a> {
     pub case: &'a Case,
     pub model: &'a Model,
-    pub meshes: &'a [TriMesh],
+    pub surfaces: &'a [crate::RegionSurface],
     pub files: &'a [Vec<String>],
     pub volume: Option<(&'a VolumeMesh, &'a [String])>,
     pub res: &'a Resolution,
@@ -366,8 +366,9 @@ pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
     let (case, model) = (m.case, m.model);
     let face_name = |id: u32| FaceTag::from_id(id).map(|t| t.name());
     let regions: Vec<RegionReport> = m
-        .meshes
+        .surfaces
         .iter()
+        .map(|s| &s.mesh)
         .enumerate()
         .map(|(i, mesh)| {
             let r = &model.regions()[i];
@@ -408,7 +409,7 @@ pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
             interpolation: format!("{:?}", case.loft.interp()).to_lowercase(),
             formats: m.formats.iter().map(|f| f.to_string()).collect(),
         },
-        total_volume: m.meshes.iter().map(|x| x.signed_volume()).sum(),
+        total_volume: m.surfaces.iter().map(|s| s.mesh.signed_volume()).sum(),
         regions,
         vertices_shared_pool: model.positions().len(),
         descriptors: Some(descriptors(model)),
