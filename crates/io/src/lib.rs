@@ -9,7 +9,9 @@
 //! XML PolyData (`.vtp`) with the `ModelFaceID`, `GlobalNodeID` and `GlobalElementID` arrays
 //! that SimVascular and svMultiPhysics read (each checked by hand to load in VTK 9.7).
 //! One reader goes the other way: [`read_vtp`] reads VMTK centerlines (VTK XML PolyData
-//! polylines with point and cell arrays) in every layout VTK's XML writer produces.
+//! polylines with point and cell arrays) in every layout VTK's XML writer produces, and
+//! [`read_pth`] and [`read_ctgr`] read SimVascular's XML paths (`.pth`) and segmentation contour
+//! groups (`.ctgr`), returning the numbers as written (the caller scales them to millimetres).
 //!
 //! Architecture invariant: this crate and the CLI are the only crates that touch files. The
 //! writers themselves are pure functions from a [`Surface`] to bytes, so they can be tested
@@ -44,6 +46,7 @@ mod obj;
 mod output;
 pub mod read;
 mod stl;
+pub mod sv_read;
 pub mod volume;
 mod vtk;
 mod vtkdata;
@@ -54,6 +57,7 @@ pub use format::Format;
 pub use obj::obj;
 pub use output::{FileNameError, OutputSet};
 pub use stl::{stl_ascii, stl_binary};
+pub use sv_read::{read_ctgr, read_pth, ContourGroup, PathPoint, SvContour, SvError, SvPath};
 pub use vtk::{vtk_legacy, vtp};
 pub use vtp_read::{read_vtp, DataArray, PolyData, VtpError};
 
