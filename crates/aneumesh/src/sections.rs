@@ -20,6 +20,8 @@ use sweep::{Interp, Shape};
 struct SectionsFile {
     /// "tangent" (default) or "z".
     frame: Option<String>,
+    /// The vessel's path as points in mm; without it the centerline runs through the origins.
+    centerline: Option<Vec<[f64; 3]>>,
     /// "pchip" (default) or "c2"; the --interp flag wins when given explicitly as c2.
     interpolation: Option<String>,
     /// Region names, one per radius, from the lumen outwards.
@@ -184,13 +186,30 @@ fn region_by_name(n: &str) -> Option<Region> {
 }
 
 /// The stations of one loft; `list` names them in messages ("stations", "solids.outer").
-fn parse_stations(stations: &[StationJson], list: &str, frame: FrameMode) -> Result<Vec<SectionInput>, Error> {
-    // 3D contours are taken into their section planes, which the centerline through the
-    // origins fixes; the loft later builds the same centerline and frames from the same origins.
+/// `path` is the file's given centerline, if any.
+fn parse_stations(
+    stations: &[StationJson],
+    list: &str,
+    frame: FrameMode,
+    path: Option<&[DVec3]>,
+) -> Result<Vec<SectionInput>, Error> {
+    let name = |i: usize, s: &StationJson| s.name.clone().unwrap_or_else(|| format!("{list}[{i}]"));
+    // 3D contours are taken into their section planes, which the centerline and the normals
+    // fix; the loft later builds the same centerline and frames from the same stations.
     let has_3d = stations.iter().any(|s| s.radii.iter().any(|v| v.get("contour3d").is_some()));
     let frames = if has_3d && stations.len() >= 2 && stations.iter().all(|s| s.origin.iter().all(|c| c.is_finite())) {
-        let origins: Vec<DVec3> = stations.iter().map(|s| DVec3::from_array(s.origin)).collect();
-        Some(cases::station_frames(&origins, frame)?.2)
+        let placed: Vec<SectionInput> = stations
+            .iter()
+            .enumerate()
+            .map(|(i, s)| SectionInput {
+                name: name(i, s),
+                origin: DVec3::from_array(s.origin),
+                normal: s.normal.map(DVec3::from_array),
+                center: DVec2::ZERO,
+                shapes: Vec::new(),
+            })
+            .collect();
+        Some(cases::station_planes(&placed, path, frame)?.frames)
     } else if has_3d {
         return Err(Error::Input(format!(
             "{list}: 3D contours need at least 2 stations with finite origins to place their section planes"
@@ -202,7 +221,7 @@ fn parse_stations(stations: &[StationJson], list: &str, frame: FrameMode) -> Res
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let name = s.name.clone().unwrap_or_else(|| format!("{list}[{i}]"));
+            let name = name(i, s);
             let center = s.center.map(DVec2::from_array).unwrap_or(DVec2::ZERO);
             let to_plane = |p: DVec3| {
                 let f = &frames.as_ref().expect("frames exist for 3D contours")[i];
@@ -219,11 +238,23 @@ fn parse_stations(stations: &[StationJson], list: &str, frame: FrameMode) -> Res
                 name,
                 origin: DVec3::from_array(s.origin),
                 normal: s.normal.map(DVec3::from_array),
-                center: s.center.map(DVec2::from_array).unwrap_or(DVec2::ZERO),
+                center,
                 shapes,
             })
         })
         .collect()
+}
+
+/// The file's centerline: at least two finite points.
+fn path_points(f: &SectionsFile) -> Result<Option<Vec<DVec3>>> {
+    let Some(pts) = &f.centerline else { return Ok(None) };
+    if pts.len() < 2 || pts.iter().any(|p| !p.iter().all(|c| c.is_finite())) {
+        return Err(Error::Input(format!(
+            "centerline = {} points: give at least 2 points [x, y, z] in mm, all finite",
+            pts.len()
+        )));
+    }
+    Ok(Some(pts.iter().map(|p| DVec3::from_array(*p)).collect()))
 }
 
 /// What a sections file describes: one loft of nested layers, or named solids combined by
@@ -253,7 +284,8 @@ pub fn parse(a: &SectionsRequest, mut interp: Interp) -> Result<Sections> {
     if f.solids.is_some() || f.regions.is_some() {
         return solids_input(a, f, frame, interp).map(Sections::Solids);
     }
-    let input = parse_stations(&f.stations, "stations", frame)?;
+    let path = path_points(&f)?;
+    let input = parse_stations(&f.stations, "stations", frame, path.as_deref())?;
     let nr = input.first().map_or(0, |s| s.shapes.len());
     let layers = match &f.layers {
         Some(names) => names
@@ -268,13 +300,19 @@ pub fn parse(a: &SectionsRequest, mut interp: Interp) -> Result<Sections> {
             .collect::<Result<Vec<_>, _>>()?,
         None => cases::default_layers(nr),
     };
-    let (loft, stack) = cases::sections(&input, &layers, frame, interp)?;
-    let inputs = json!({
+    let (loft, stack) = cases::sections_on(&input, &layers, frame, interp, path.as_deref())?;
+    let mut inputs = json!({
         "config": a.label,
         "frame": if frame == FrameMode::FixedZ { "z" } else { "tangent" },
         "layers": layers.iter().map(|r| r.name()).collect::<Vec<_>>(),
         "stations": input.len(),
     });
+    if let Some(p) = &path {
+        inputs["centerline_points"] = json!(p.len());
+    }
+    if let Some(t) = loft.tilts() {
+        inputs["given_planes"] = json!(t.at_stations().iter().filter(|w| **w != DVec2::ZERO).count());
+    }
     Ok(Sections::Loft(Box::new(Case {
         mode: "sections",
         inputs,
@@ -303,6 +341,11 @@ fn solids_input(
             "stations: give either stations (one loft of nested layers) or solids and regions, not both".into(),
         ));
     }
+    if f.centerline.is_some() {
+        return Err(Error::Input(
+            "centerline: a given centerline places the stations of one loft; each solid's stations make their own centerline, so remove it".into(),
+        ));
+    }
     if let Some(l) = &f.layers {
         return Err(Error::Input(format!(
             "layers = {l:?}: with solids the regions are named by the \"regions\" object; remove \"layers\""
@@ -316,7 +359,7 @@ fn solids_input(
     }
     let solids = solids
         .iter()
-        .map(|(name, stations)| Ok((name.clone(), parse_stations(stations, &format!("solids.{name}"), frame)?)))
+        .map(|(name, stations)| Ok((name.clone(), parse_stations(stations, &format!("solids.{name}"), frame, None)?)))
         .collect::<Result<Vec<_>, Error>>()?;
     let regions = regions
         .into_iter()

@@ -593,6 +593,47 @@ impl Centerline {
         (self.segs.len() * Tol::RMF_STEPS_PER_SEGMENT).clamp(Tol::RMF_MIN_STEPS, Tol::RMF_MAX_STEPS)
     }
 
+    /// The point of the curve closest to `p`, as (arc length, distance): dense samples (64 per
+    /// spline segment) pick the nearest, then golden-section search on the sample intervals
+    /// either side of it refines the arc length. For placing stations given by their origin on
+    /// a given centerline, where the origin lies on the curve or very close to it.
+    pub fn closest(&self, p: DVec3) -> (f64, f64) {
+        let dist = |s: f64| (self.point(s) - p).length();
+        let mut best = (0.0, dist(0.0));
+        let mut gap = self.length;
+        for i in 0..self.segs.len() {
+            let (lo, hi) = (self.seg_s[i], self.seg_s[i + 1]);
+            let step = (hi - lo) / Tol::CURVATURE_SAMPLES as f64;
+            for j in 1..=Tol::CURVATURE_SAMPLES {
+                let s = if j == Tol::CURVATURE_SAMPLES { hi } else { lo + step * j as f64 };
+                let d = dist(s);
+                if d < best.1 {
+                    best = (s, d);
+                    gap = step;
+                }
+            }
+        }
+        let ratio = 0.5 * (5.0f64.sqrt() - 1.0);
+        let (mut lo, mut hi) = ((best.0 - gap).max(0.0), (best.0 + gap).min(self.length));
+        for _ in 0..Tol::GOLDEN_MAX {
+            if hi - lo <= Tol::GOLDEN_REL * self.length.max(1.0) {
+                break;
+            }
+            let (x1, x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
+            if dist(x1) < dist(x2) {
+                hi = x2;
+            } else {
+                lo = x1;
+            }
+        }
+        let s = 0.5 * (lo + hi);
+        if dist(s) < best.1 {
+            (s, dist(s))
+        } else {
+            best
+        }
+    }
+
     /// The largest curvature on [s0, s1] (either order; clamped to [0, L]) as (s at the maximum,
     /// curvature), for the sweep's fold check. Dense sampling (64 samples per spline segment, so
     /// no bump narrower than a segment is missed), then golden-section refinement on the two

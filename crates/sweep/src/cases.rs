@@ -279,33 +279,129 @@ pub fn default_layers(radii: usize) -> Vec<Region> {
     }
 }
 
-/// The centerline through manual sections' origins (a straight line for two, else the
-/// interpolating spline), each origin's arc length, and the section frame there: what places a
-/// section, so 3D contours can be taken into their section plane before the loft is built.
-pub fn station_frames(
-    origins: &[DVec3],
-    frame: FrameMode,
-) -> Result<(Centerline, Vec<f64>, Vec<centerline::Frame>), SweepError> {
-    let cl = if origins.len() == 2 {
-        Centerline::straight(origins[0], origins[1])
-    } else {
-        Centerline::interpolate(origins)
-    }
-    .map_err(|e| SweepError::input("stations.origin", "", e.to_string()))?;
-    let knots = cl.knot_arc_lengths();
-    let frames = cl.frames(&knots, frame).map_err(SweepError::SectionFrames)?;
-    Ok((cl, knots, frames))
+/// Where manual sections lie: the centerline, each station's arc length on it, its section
+/// frame (turned into its given plane) and that plane's tilt (`planes::tilt_to`).
+pub struct StationPlanes {
+    pub centerline: Centerline,
+    pub s: Vec<f64>,
+    pub frames: Vec<centerline::Frame>,
+    pub tilts: Vec<DVec2>,
 }
 
-/// Manual sections lofted in the order given: the centerline interpolates the section origins
-/// and each section sits at its origin's arc length, perpendicular to the centerline (or
-/// horizontal with `FrameMode::FixedZ`). A given normal must agree with that plane; it is a
-/// check, not a free orientation.
+/// How far (as a fraction of its lumen's size) a station's origin may lie from a given
+/// centerline: it is placed at the nearest point.
+pub const ON_PATH: f64 = 0.05;
+
+/// The centerline and section planes of manual sections: the spline through the origins (a
+/// straight line for two), or the given `path` (a polyline's interpolating spline) cut to run
+/// from the first origin to the last, each origin placed at its nearest point. A station's
+/// section is perpendicular to the centerline (horizontal with `FrameMode::FixedZ`) unless it
+/// gives a `normal`, whose plane it then lies in.
+pub fn station_planes(
+    input: &[SectionInput],
+    path: Option<&[DVec3]>,
+    frame: FrameMode,
+) -> Result<StationPlanes, SweepError> {
+    let origins: Vec<DVec3> = input.iter().map(|s| s.origin).collect();
+    let through = |pts: &[DVec3], field: &str| {
+        if pts.len() == 2 { Centerline::straight(pts[0], pts[1]) } else { Centerline::interpolate(pts) }
+            .map_err(|e| SweepError::input(field, "", e.to_string()))
+    };
+    let (cl, s) = match path {
+        None => {
+            let cl = through(&origins, "stations.origin")?;
+            let s = cl.knot_arc_lengths();
+            (cl, s)
+        }
+        Some(path) => {
+            let full = through(path, "centerline")?;
+            let along = place_on(&full, input)?;
+            let knots = full.knot_arc_lengths();
+            let (a, b) = (along[0], along[along.len() - 1]);
+            let gap = 1e-6 * full.length();
+            let mut pts = vec![full.point(a)];
+            pts.extend(knots.iter().zip(path).filter(|(k, _)| **k > a + gap && **k < b - gap).map(|(_, p)| *p));
+            pts.push(full.point(b));
+            let cl = through(&pts, "centerline")?;
+            let mut s = place_on(&cl, input)?;
+            let n = s.len();
+            (s[0], s[n - 1]) = (0.0, cl.length());
+            (cl, s)
+        }
+    };
+    let base = cl.frames(&s, frame).map_err(SweepError::SectionFrames)?;
+    let mut frames = Vec::with_capacity(base.len());
+    let mut tilts = Vec::with_capacity(base.len());
+    for (sec, f) in input.iter().zip(&base) {
+        let w = match sec.normal {
+            None => DVec2::ZERO,
+            Some(nrm) => {
+                let len = nrm.length();
+                if !(len.is_finite() && len > 0.0) {
+                    return Err(SweepError::input(
+                        format!("{}.normal", sec.name),
+                        format!("{:?}", nrm.to_array()),
+                        "must be a non-zero vector",
+                    ));
+                }
+                let w = crate::planes::tilt_to(f, nrm / len);
+                if w != DVec2::ZERO && frame == FrameMode::FixedZ {
+                    return Err(SweepError::input(
+                        format!("{}.normal", sec.name),
+                        format!("{:?}", nrm.to_array()),
+                        "horizontal sections (\"frame\": \"z\") have normal z; remove \"normal\" or use \"frame\": \"tangent\"",
+                    ));
+                }
+                w
+            }
+        };
+        frames.push(crate::planes::tilted(f, w));
+        tilts.push(w);
+    }
+    Ok(StationPlanes { centerline: cl, s, frames, tilts })
+}
+
+/// Each station's arc length on `cl`: the nearest point to its origin, which must lie within
+/// `ON_PATH` of its lumen's size.
+fn place_on(cl: &Centerline, input: &[SectionInput]) -> Result<Vec<f64>, SweepError> {
+    input
+        .iter()
+        .map(|sec| {
+            let (s, d) = cl.closest(sec.origin);
+            let limit = ON_PATH * sec.shapes.first().map_or(f64::INFINITY, |b| b.size());
+            if d <= limit {
+                Ok(s)
+            } else {
+                Err(SweepError::input(
+                    format!("{}.origin", sec.name),
+                    format!("{:?}", sec.origin.to_array()),
+                    format!("lies {d:.4} mm from the given centerline (allowed {limit:.4} mm, 5% of the lumen's size); put the origin on the centerline"),
+                ))
+            }
+        })
+        .collect()
+}
+
+/// Manual sections lofted in the order given, on the centerline through their origins; see
+/// `sections_on`.
 pub fn sections(
     input: &[SectionInput],
     layers: &[Region],
     frame: FrameMode,
     interp: Interp,
+) -> Result<(Loft, LayerStack), SweepError> {
+    sections_on(input, layers, frame, interp, None)
+}
+
+/// Manual sections lofted in the order given: each sits at its origin's arc length on the
+/// centerline (`station_planes`: through the origins, or the given `path`), perpendicular to
+/// it (or horizontal with `FrameMode::FixedZ`), or in the plane of its given normal.
+pub fn sections_on(
+    input: &[SectionInput],
+    layers: &[Region],
+    frame: FrameMode,
+    interp: Interp,
+    path: Option<&[DVec3]>,
 ) -> Result<(Loft, LayerStack), SweepError> {
     if input.len() < 2 {
         return Err(SweepError::input("stations", input.len(), "a loft needs at least 2 sections"));
@@ -334,39 +430,13 @@ pub fn sections(
             ));
         }
     }
-    let points: Vec<DVec3> = input.iter().map(|s| s.origin).collect();
-    let (cl, knots, frames) = station_frames(&points, frame)?;
-    let mut stations = Vec::with_capacity(input.len());
-    for (i, sec) in input.iter().enumerate() {
-        if let Some(nrm) = sec.normal {
-            let len = nrm.length();
-            if !(len.is_finite() && len > 0.0) {
-                return Err(SweepError::input(
-                    format!("{}.normal", sec.name),
-                    format!("{:?}", nrm.to_array()),
-                    "must be a non-zero vector",
-                ));
-            }
-            let plane_normal = frames[i].normal.cross(frames[i].binormal);
-            if (nrm / len).dot(plane_normal) < 1.0 - 1e-6 {
-                return Err(SweepError::input(
-                    format!("{}.normal", sec.name),
-                    format!("{:?}", nrm.to_array()),
-                    format!(
-                        "sections lie perpendicular to the centerline through the origins (or horizontal with \"frame\": \"z\"); here that normal is {:?}. Remove \"normal\" or make it agree",
-                        plane_normal.to_array()
-                    ),
-                ));
-            }
-        }
-        stations.push(Station {
-            name: sec.name.clone(),
-            s: knots[i],
-            center: sec.center,
-            boundaries: sec.shapes.clone(),
-        });
-    }
-    let loft = Loft::new(cl, frame, stations, interp)?;
+    let planes = station_planes(input, path, frame)?;
+    let stations = input
+        .iter()
+        .zip(&planes.s)
+        .map(|(sec, &s)| Station { name: sec.name.clone(), s, center: sec.center, boundaries: sec.shapes.clone() })
+        .collect();
+    let loft = Loft::new(planes.centerline, frame, stations, interp)?.with_tilts(planes.tilts)?;
     let stack = LayerStack::new((0..nb).collect(), layers.to_vec())?;
     Ok((loft, stack))
 }

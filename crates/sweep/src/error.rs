@@ -58,6 +58,12 @@ pub enum SweepError {
     ///
     /// How to fix: use sections perpendicular to the centerline (`--normal tangent`).
     NotRising { s: f64, tangent_z: f64 },
+    /// Given section planes that cross inside the vessel: the outer wall of the section at `s1`
+    /// reaches `by` mm behind the plane of the section at `s0` (or the other way round).
+    ///
+    /// How to fix: give planes that turn more slowly along the vessel (contours further apart
+    /// or closer to perpendicular to the path).
+    PlanesCross { s0: f64, s1: f64, by: f64 },
     /// An end cap could not be triangulated (the outlet's when `outlet`, else the inlet's);
     /// the cause says why.
     ///
@@ -124,6 +130,10 @@ impl fmt::Display for SweepError {
             SweepError::NotRising { s, tangent_z } => write!(
                 f,
                 "horizontal sections (--normal z) need a centerline that keeps rising or keeps falling in z, but at arc length {s:.3} mm its tangent has z component {tangent_z:.3}; use --normal tangent"
+            ),
+            SweepError::PlanesCross { s0, s1, by } => write!(
+                f,
+                "the given section planes cross inside the vessel between arc lengths {s0:.3} and {s1:.3} mm: the outer wall of one section lies {by:.3} mm behind the other's plane. Give contours further apart or closer to perpendicular to the path"
             ),
             SweepError::Cap { region, outlet, source } => write!(
                 f,

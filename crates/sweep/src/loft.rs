@@ -20,6 +20,7 @@
 
 use crate::error::SweepError;
 use crate::interp::{Hermite, Interp, InterpError};
+use crate::planes::{self, Tilts};
 use crate::section::Station;
 use centerline::{Centerline, Frame, FrameMode};
 use glam::{DVec2, DVec3};
@@ -47,6 +48,9 @@ pub struct Loft {
     /// Arc lengths where the vessel proper starts and ends when flow extensions were added
     /// (see `extend`); surfaces before and after are tagged as extensions.
     vessel: Option<(f64, f64)>,
+    /// Section planes given at the stations (see `planes`); `None` when every section is
+    /// perpendicular to the centerline (or horizontal).
+    tilts: Option<Tilts>,
 }
 
 impl Loft {
@@ -115,7 +119,19 @@ impl Loft {
         let center_v = Hermite::new(&s, &series(&|st| st.center.y), interp)?;
         let round = stations.iter().all(|st| st.boundaries.iter().all(|b| b.is_circle()));
         let (outer, thickness) = interpolants_at(&stations, interp, 0.0)?;
-        Ok(Loft { centerline, frame_mode, interp, stations, center_u, center_v, round, outer, thickness, vessel: None })
+        Ok(Loft {
+            centerline,
+            frame_mode,
+            interp,
+            stations,
+            center_u,
+            center_v,
+            round,
+            outer,
+            thickness,
+            vessel: None,
+            tilts: None,
+        })
     }
 
     /// Adds straight flow extensions (as CFD users add to let the inflow develop) of
@@ -193,7 +209,54 @@ impl Loft {
         }
         let mut loft = Loft::new(new_cl, self.frame_mode, stations, self.interp)?;
         loft.vessel = Some((s0, s1));
+        if let Some(t) = &self.tilts {
+            // The end sections are repeated along the extensions, planes included.
+            let at = t.at_stations();
+            let mut all = Vec::with_capacity(at.len() + 2);
+            if e_in > 0.0 {
+                all.push(at[0]);
+            }
+            all.extend_from_slice(at);
+            if e_out > 0.0 {
+                all.push(at[at.len() - 1]);
+            }
+            loft = loft.with_tilts(all)?;
+        }
         Ok(loft)
+    }
+
+    /// The same loft with each station's section in a plane of its own: `at[i]` is station i's
+    /// tilt from the perpendicular plane (`planes::tilt_to`). Only sections perpendicular to
+    /// the centerline can be tilted.
+    pub fn with_tilts(mut self, at: Vec<DVec2>) -> Result<Loft, SweepError> {
+        let s: Vec<f64> = self.stations.iter().map(|st| st.s).collect();
+        let names: Vec<&str> = self.stations.iter().map(|st| st.name.as_str()).collect();
+        let tilts = Tilts::new(&s, &names, at, self.interp)?;
+        if tilts.is_some() && self.frame_mode != FrameMode::RotationMinimising {
+            return Err(SweepError::input(
+                "normal",
+                "z",
+                "horizontal sections cannot also lie in given planes; use \"frame\": \"tangent\" with the normals",
+            ));
+        }
+        self.tilts = tilts;
+        Ok(self)
+    }
+
+    /// The section planes' tilts, when they are given.
+    pub fn tilts(&self) -> Option<&Tilts> {
+        self.tilts.as_ref()
+    }
+
+    /// The section frames at arc lengths `s`: the centerline's frames (`frame_mode`), turned
+    /// into the given section planes when there are any. Every stage that places a section
+    /// point uses these, so surfaces, volumes and meshes see the same planes.
+    pub fn frames(&self, s: &[f64]) -> Result<Vec<Frame>, centerline::CenterlineError> {
+        let base = self.centerline.frames(s, self.frame_mode)?;
+        Ok(match &self.tilts {
+            None => base,
+            Some(t) => base.iter().zip(s).map(|(f, &si)| planes::tilted(f, t.at(si))).collect(),
+        })
     }
 
     /// The centerline the stations lie on.

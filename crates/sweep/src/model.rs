@@ -670,14 +670,17 @@ fn ring_frames(
         }
     }
     fine.push(rings[rings.len() - 1]);
-    let fine_frames = loft.centerline().frames(&fine, loft.frame_mode()).map_err(SweepError::Frames)?;
+    let fine_frames = loft.frames(&fine).map_err(SweepError::Frames)?;
     check_fold(loft, stack, table, &fine, &fine_frames, tol)?;
     if loft.frame_mode() == FrameMode::RotationMinimising {
         // The samples above can straddle a curvature peak; check the peak of every ring
         // interval too, where the centerline itself says it is.
         let peaks: Vec<f64> = rings.windows(2).map(|w| loft.centerline().max_curvature(w[0], w[1]).0).collect();
-        let peak_frames = loft.centerline().frames(&peaks, loft.frame_mode()).map_err(SweepError::Frames)?;
+        let peak_frames = loft.frames(&peaks).map_err(SweepError::Frames)?;
         check_fold(loft, stack, table, &peaks, &peak_frames, tol)?;
+    }
+    if loft.tilts().is_some() {
+        check_planes(loft, stack, table, &fine, &fine_frames, tol)?;
     }
     let frames: Vec<Frame> = fine_frames.iter().step_by(SUB).cloned().collect();
     debug_assert_eq!(frames.len(), rings.len());
@@ -1143,6 +1146,59 @@ fn check_fold(
     Ok(())
 }
 
+/// Refuses given section planes that cross inside the vessel: of two neighbouring samples
+/// (four per ring interval), every outer-wall point of each must lie strictly on its own side
+/// of the other's plane. Tilted planes can meet anywhere, not only towards a centre of
+/// curvature, so the test is direct rather than through the curvature.
+fn check_planes(
+    loft: &Loft,
+    stack: &LayerStack,
+    table: &AngleTable,
+    s: &[f64],
+    frames: &[Frame],
+    tol: &Tolerances,
+) -> Result<(), SweepError> {
+    let rings: Vec<Vec<DVec3>> = s
+        .par_iter()
+        .zip(frames)
+        .map(|(&si, f)| outer_points(loft, stack, table, si).into_iter().map(|p| Loft::to_space(f, p)).collect())
+        .collect();
+    for k in 1..s.len() {
+        let (a, b) = (&frames[k - 1], &frames[k]);
+        let margin = tol.fold_margin * (s[k] - s[k - 1]);
+        let behind_a = rings[k].iter().map(|p| (*p - a.origin).dot(a.tangent)).fold(f64::INFINITY, f64::min);
+        let ahead_b = rings[k - 1].iter().map(|p| (*p - b.origin).dot(b.tangent)).fold(f64::NEG_INFINITY, f64::max);
+        if behind_a <= margin || ahead_b >= -margin {
+            let by = (-behind_a).max(ahead_b).max(0.0);
+            return Err(SweepError::PlanesCross { s0: s[k - 1], s1: s[k], by });
+        }
+    }
+    Ok(())
+}
+
+/// The outer wall's points in the section plane at s, on the grid's rays.
+fn outer_points(loft: &Loft, stack: &LayerStack, table: &AngleTable, s: f64) -> Vec<DVec2> {
+    let outer = *stack.boundaries.last().unwrap();
+    let lb = loft.boundary_count();
+    let m = table.angles() / 2;
+    let c = loft.center(s);
+    let mut ring = Vec::new();
+    if table.is_round() {
+        ring = vec![loft.radius(s, outer); m];
+    } else if outer + 1 == lb {
+        table.outer_ring(s, 2, &mut ring);
+    } else {
+        table.ring(s, 2, &mut ring);
+        ring = (0..m).map(|j| ring[j * lb + outer]).collect();
+    }
+    (0..m)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / m as f64;
+            c + ring[j] * DVec2::new(a.cos(), a.sin())
+        })
+        .collect()
+}
+
 /// Volumes of the regions of the exact loft: the solid inside boundary b has volume
 /// integral of A_b(s) w(s) ds, where A_b is the section area and w the rate at which section
 /// planes sweep volume: 1 - kappa (m_b . n_c) / A_b for sections perpendicular to a curved
@@ -1158,7 +1214,7 @@ fn loft_region_volumes(
     rings: &[f64],
 ) -> Result<Vec<f64>, SweepError> {
     let (s, w) = gauss_points(rings);
-    let frames = loft.centerline().frames(&s, loft.frame_mode()).map_err(SweepError::Frames)?;
+    let frames = loft.frames(&s).map_err(SweepError::Frames)?;
     let nb = stack.boundaries.len();
     // The grid's rays (the table's even angles): the trapezoid rule on them is already far
     // inside the mesh's own chordal error.
@@ -1270,6 +1326,9 @@ struct SweepRate {
 
 impl SweepRate {
     fn at(loft: &Loft, frame: &Frame, si: f64) -> SweepRate {
+        if loft.tilts().is_some() {
+            return SweepRate::tilted(loft, frame, si);
+        }
         match loft.frame_mode() {
             FrameMode::FixedZ => {
                 let down = if loft.centerline().descends() { -1.0 } else { 1.0 };
@@ -1283,6 +1342,22 @@ impl SweepRate {
                 });
                 SweepRate { dz: 1.0, bend }
             }
+        }
+    }
+
+    /// Sections in given planes: a point (u, v) of the section at s moves at
+    /// t + u e1' + v e2' (t the centerline's tangent, e1, e2 the plane's axes), so the plane of
+    /// normal N sweeps A (t . N) + m_u (e1' . N) + m_v (e2' . N) per unit arc length, and
+    /// e' . N = -e . N'. N' is a central difference of the frames, whose error (h^2 times the
+    /// third derivative) is far below the quadrature's.
+    fn tilted(loft: &Loft, frame: &Frame, si: f64) -> SweepRate {
+        let h = 1e-5 * loft.length();
+        let (a, b) = ((si - h).max(0.0), (si + h).min(loft.length()));
+        let f = loft.frames(&[a, b]).expect("arc lengths inside the centerline");
+        let dn = (f[1].tangent - f[0].tangent) / (b - a);
+        SweepRate {
+            dz: loft.centerline().tangent(si).dot(frame.tangent),
+            bend: Some((1.0, DVec2::new(frame.normal.dot(dn), frame.binormal.dot(dn)))),
         }
     }
 

@@ -783,7 +783,7 @@ fn make_quadratic(
     let mut curved: Vec<(u32, DVec3)> = Vec::new();
     // Frames at ring midpoints, for edges between neighbouring rings.
     let mid_s: Vec<f64> = model.rings().windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    let mid_frames = loft.centerline().frames(&mid_s, loft.frame_mode()).map_err(MeshError::Frames)?;
+    let mid_frames = loft.frames(&mid_s).map_err(MeshError::Frames)?;
     let mut midpoint = |a: u32, b: u32, nodes: &mut Vec<DVec3>| -> u32 {
         let key = (a.min(b), a.max(b));
         if let Some(&m) = mid.get(&key) {
