@@ -35,7 +35,7 @@ def stub_params(function: str) -> dict:
     return {a.arg: ast.unparse(a.annotation) for a in args}
 
 
-@pytest.mark.parametrize("mode", ["idealized", "sections", "patient", "vmtk"])
+@pytest.mark.parametrize("mode", ["idealized", "sections", "patient", "vmtk", "simvascular"])
 def test_stub_keywords_are_the_cli_flags(mode):
     assert set(stub_params(mode)) - ALIASES == cli_flags(mode)
 

@@ -39,6 +39,16 @@ def test_patient_sample(tmp_path):
     assert_same_files(tmp_path / "py", tmp_path / "cli")
 
 
+def test_simvascular_sample(tmp_path):
+    """A SimVascular path and segmentations, in centimetres, with a wall."""
+    fixtures = DATA.parent / "crates" / "io" / "tests" / "fixtures" / "simvascular"
+    pth, ctgr = fixtures / "bent.pth", fixtures / "bent.ctgr"
+    run_cli(["simvascular", "--path", pth, "--segmentations", ctgr, "--units", "cm", "--wall-thickness", "1"],
+            tmp_path / "cli")
+    aneumesh.simvascular(pth, ctgr, units="cm", wall_thickness=1).write(tmp_path / "py")
+    assert_same_files(tmp_path / "py", tmp_path / "cli")
+
+
 def test_volume_run(tmp_path):
     args = ["idealized", "--wall-thickness-ilt", "2", "--edge-length", "2", "--volume", "tet4",
             "--wall-layers", "1", "--formats", "msh,msh22,vtu,inp,vtk,stl"]

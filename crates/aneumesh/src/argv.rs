@@ -65,6 +65,19 @@ pub(crate) fn model(a: &mut Vec<String>, m: &ModelRequest) {
             push(a, "normal", v.normal.name());
             push_opt(a, "wall_thickness", v.wall_thickness);
         }
+        ModelRequest::SimVascular(v) => {
+            match &v.project {
+                Some(p) => push(a, "project", p),
+                None => {
+                    push(a, "path", &v.path_label);
+                    push(a, "segmentations", &v.segmentations_label);
+                }
+            }
+            if v.units != Default::default() {
+                push(a, "units", v.units.name());
+            }
+            push_opt(a, "wall_thickness", v.wall_thickness);
+        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Reading the files a request can name (the front ends' one shared reader), and the JSON form
 //! of each mode's fields (see [`crate::Request::from_json`]).
 
+use crate::names::Named;
 use crate::request::{from_value, Idealized, ModelRequest, Patient, PatientSources, Sections};
 use crate::{Error, Result};
 use serde::Deserialize;
@@ -10,6 +11,11 @@ use std::path::Path;
 /// The text of the file `path`, the value of field `what`.
 pub fn read_text(path: &Path, what: &str) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| Error::Input(format!("{what} = {}: cannot be read: {e}", path.display())))
+}
+
+/// The bytes of the file `path`; `what` names it in messages.
+pub fn read_bytes(path: &Path, what: &str) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::Input(format!("{what} = {}: cannot be read: {e}", path.display())))
 }
 
 /// Centerline points (`x, y, z` per line, mm) from the file `path`.
@@ -65,6 +71,7 @@ pub(crate) fn model_from_json(mode: &str, mut f: Fields) -> Result<ModelRequest>
         }
         "patient" => patient_from_json(f).map(ModelRequest::Patient),
         "vmtk" => vmtk_from_json(f).map(ModelRequest::Vmtk),
+        "simvascular" => simvascular_from_json(f).map(ModelRequest::SimVascular),
         m => Err(Error::Input(format!("mode = {m:?}: use {}", crate::request::MODES))),
     }
 }
@@ -100,6 +107,31 @@ pub(crate) fn model_with_json(model: &ModelRequest, f: Fields) -> Result<ModelRe
             base.insert("centerlines".into(), Value::from(v.label.clone()));
             base.extend(f);
             model_from_json("vmtk", base)
+        }
+        ModelRequest::SimVascular(v) => {
+            // The files are re-read when another path, segmentation or project is given.
+            if !["path", "segmentations", "project"].iter().any(|k| f.contains_key(*k)) {
+                base.extend(f);
+                return crate::request::from_value(base.into(), "simvascular").map(ModelRequest::SimVascular);
+            }
+            let mut fields = Fields::new();
+            match &v.project {
+                Some(p) => fields.insert("project".into(), Value::from(p.clone())),
+                None => {
+                    fields.insert("path".into(), Value::from(v.path_label.clone()));
+                    fields.insert("segmentations".into(), Value::from(v.segmentations_label.clone()))
+                }
+            };
+            fields.insert("units".into(), Value::from(v.units.name()));
+            fields.insert("wall_thickness".into(), serde_json::to_value(v.wall_thickness).unwrap_or(Value::Null));
+            if f.contains_key("project") {
+                fields.remove("path");
+                fields.remove("segmentations");
+            } else if f.contains_key("path") || f.contains_key("segmentations") {
+                fields.remove("project");
+            }
+            fields.extend(f);
+            model_from_json("simvascular", fields)
         }
     }
 }
@@ -223,4 +255,34 @@ fn vmtk_from_json(mut f: Fields) -> Result<crate::request::Vmtk> {
         normal: r.normal.unwrap_or(centerline::FrameMode::RotationMinimising),
         wall_thickness: r.wall_thickness,
     })
+}
+
+fn simvascular_from_json(mut f: Fields) -> Result<crate::request::SimVascular> {
+    let mut take = |k: &str| -> Result<Option<String>> {
+        match f.remove(k) {
+            None | Some(Value::Null) => Ok(None),
+            Some(Value::String(p)) => Ok(Some(p)),
+            Some(v) => Err(Error::Input(format!("{k} = {v}: give a path"))),
+        }
+    };
+    let (path, segs, project) = (take("path")?, take("segmentations")?, take("project")?);
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Rest {
+        #[serde(default, with = "crate::names::serde_named_opt")]
+        units: Option<crate::request::Units>,
+        wall_thickness: Option<f64>,
+    }
+    let r: Rest = from_value(f.into(), "simvascular")?;
+    let read = match (path, segs, project) {
+        (None, None, Some(dir)) => crate::simvascular::read_project(Path::new(&dir))?,
+        (Some(p), Some(s), None) => crate::simvascular::read(Path::new(&p), Path::new(&s))?,
+        _ => {
+            return Err(Error::Input(
+                "simvascular: give either path and segmentations (a .pth and its .ctgr) or project (a SimVascular project folder)"
+                    .into(),
+            ))
+        }
+    };
+    Ok(crate::request::SimVascular { units: r.units.unwrap_or_default(), wall_thickness: r.wall_thickness, ..read })
 }

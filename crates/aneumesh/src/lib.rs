@@ -42,6 +42,7 @@ pub mod preview;
 pub mod report;
 mod request;
 mod sections;
+pub mod simvascular;
 mod solids;
 
 /// Tagged meshes, as the surfaces and the volume mesh hold them.
@@ -53,7 +54,8 @@ pub use names::Named;
 pub use pipeline::{build, build_here, thread_pool, Build, RegionSurface};
 pub use report::Report;
 pub use request::{
-    Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request, Sections, Vmtk, VMTK_RADIUS_ARRAY,
+    Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request, Sections, SimVascular, SvSection,
+    Units, Vmtk, VMTK_RADIUS_ARRAY,
 };
 /// What a patient's area profiles are read against.
 pub use sweep::cases::ProfileAxis;

@@ -130,6 +130,7 @@ pub fn build_here(req: &Request) -> Result<Build> {
         ModelRequest::Idealized(p) => crate::cases::idealized(p, o)?,
         ModelRequest::Patient(p) => crate::cases::patient(p, o, &tol)?,
         ModelRequest::Vmtk(v) => crate::cases::vmtk(v, o)?,
+        ModelRequest::SimVascular(v) => crate::simvascular::case(v, o)?,
         ModelRequest::Sections(s) => match crate::sections::parse(s, o.interp)? {
             crate::sections::Sections::Loft(case) => *case,
             crate::sections::Sections::Solids(input) => return crate::solids::build(&input, o, &tol, t0),

@@ -39,6 +39,9 @@ pub enum ModelRequest {
     Patient(Patient),
     /// A VMTK centerline with its radius array.
     Vmtk(Vmtk),
+    /// A SimVascular path and its segmentations.
+    #[serde(rename = "simvascular")]
+    SimVascular(SimVascular),
 }
 
 impl ModelRequest {
@@ -49,6 +52,7 @@ impl ModelRequest {
             ModelRequest::Sections(_) => "sections",
             ModelRequest::Patient(_) => "patient",
             ModelRequest::Vmtk(_) => "vmtk",
+            ModelRequest::SimVascular(_) => "simvascular",
         }
     }
 }
@@ -212,6 +216,67 @@ pub struct Vmtk {
     #[serde(with = "serde_named")]
     pub normal: FrameMode,
     pub wall_thickness: Option<f64>,
+}
+
+/// `simvascular`: a SimVascular path (`.pth`) and its contour group (`.ctgr`), as read from the
+/// files, in the files' `units`. The centerline is the path's own points; each contour is a
+/// section in its own plane (normal to its path point's tangent) at its path point; a wall of
+/// `wall_thickness` mm may be put outside the lumen.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)] // the flags of the same names document them
+pub struct SimVascular {
+    /// Where the files came from (paths), recorded in the report and used by
+    /// [`Request::to_argv`]; `project` is the project folder when the files were found in one.
+    pub path_label: String,
+    pub segmentations_label: String,
+    pub project: Option<String>,
+    /// The path's points: SimVascular's ids and positions, in file order.
+    pub path_ids: Vec<u32>,
+    pub path_points: Vec<[f64; 3]>,
+    pub contours: Vec<SvSection>,
+    #[serde(with = "serde_named")]
+    pub units: Units,
+    pub wall_thickness: Option<f64>,
+}
+
+/// One contour of a SimVascular contour group: its path point (id, position and tangent, as
+/// the file gives them) and its closed curve's 3D points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct SvSection {
+    pub id: u32,
+    pub closed: bool,
+    pub path_point: u32,
+    pub pos: [f64; 3],
+    pub tangent: [f64; 3],
+    pub points: Vec<[f64; 3]>,
+}
+
+/// The length unit of imported files; aneumesh converts to millimetres.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Units {
+    /// Millimetres (no scaling).
+    #[default]
+    Mm,
+    /// Centimetres (SimVascular's models often are): scaled by 10.
+    Cm,
+}
+
+impl Units {
+    /// The factor that takes a length in these units to millimetres.
+    pub fn to_mm(self) -> f64 {
+        match self {
+            Units::Mm => 1.0,
+            Units::Cm => 10.0,
+        }
+    }
+}
+
+impl aneumesh_core::Named for Units {
+    const FIELD: &'static str = "units";
+    const NAMES: &'static [(&'static str, Self)] = &[("mm", Units::Mm), ("cm", Units::Cm)];
 }
 
 /// VMTK's name of the radius array of `vmtkcenterlines`.
@@ -384,7 +449,7 @@ impl Request {
 }
 
 /// The modes of a JSON request, for messages.
-pub(crate) const MODES: &str = "\"idealized\", \"sections\", \"patient\" or \"vmtk\"";
+pub(crate) const MODES: &str = "\"idealized\", \"sections\", \"patient\", \"vmtk\" or \"simvascular\"";
 
 fn parse_object(text: &str) -> Result<serde_json::Map<String, serde_json::Value>> {
     match serde_json::from_str(text) {

@@ -64,15 +64,14 @@ fn an_oblique_cut_cylinder_is_the_cylinder() {
 #[test]
 fn agreeing_normals_change_nothing() {
     // A straight centerline along z (the centre moves in the plane instead), so the
-    // perpendicular plane's normal is z; a normal within a tenth of a milliradian of it is the
-    // same plane.
+    // perpendicular plane's normal is z, and a normal that says so changes nothing.
     let plain = json!({"stations": [
         {"origin": [0, 0, 0], "radii": [10, 12]},
         {"origin": [0, 0, 50], "center": [0, 5], "radii": [14, 16]},
         {"origin": [0, 0, 100], "radii": [10, 12]}]});
     let mut with = plain.clone();
     with["stations"][0]["normal"] = json!([0, 0, 1]);
-    with["stations"][1]["normal"] = json!([1e-4, 0, 1]);
+    with["stations"][1]["normal"] = json!([0, 0, 2.5]);
     let a = build(&request(plain)).unwrap();
     let b = build(&request(with)).unwrap();
     assert!(a.surfaces()[1].mesh.positions == b.surfaces()[1].mesh.positions, "the same surfaces");

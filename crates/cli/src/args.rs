@@ -39,6 +39,9 @@ pub enum Command {
     Patient(PatientArgs),
     /// A vessel from a VMTK centerlines file (vmtkcenterlines' VTK XML PolyData) and its radius array.
     Vmtk(VmtkArgs),
+    /// A vessel from a SimVascular path (.pth) and its segmentations (.ctgr), or a project folder with one vessel.
+    #[command(name = "simvascular")]
+    SimVascular(SimVascularArgs),
     /// A population of models from a spec (ranges, distributions or a table; random, Latin hypercube or Sobol), in parallel, optionally one shard of it.
     Cohort(CohortArgs),
     /// Render preview.png of a finished case folder (needs its report.json and STL surfaces).
@@ -236,6 +239,27 @@ pub struct PatientArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct SimVascularArgs {
+    /// The vessel's path (Paths/<name>.pth): its path points are the centerline.
+    #[arg(long, value_name = "FILE", requires = "segmentations", conflicts_with = "project")]
+    pub path: Option<PathBuf>,
+    /// The path's contour group (Segmentations/<name>.ctgr): each contour is a section in its own plane.
+    #[arg(long, value_name = "FILE", requires = "path")]
+    pub segmentations: Option<PathBuf>,
+    /// A SimVascular project folder: its Paths/*.pth and Segmentations/*.ctgr, matched by name (one vessel).
+    #[arg(long, value_name = "DIR", required_unless_present = "path")]
+    pub project: Option<PathBuf>,
+    /// The files' length unit; centimetres are scaled by 10 (outputs are in mm).
+    #[arg(long, value_parser = choice::<aneumesh::Units>(), default_value = "mm")]
+    pub units: aneumesh::Units,
+    /// A wall of this thickness outside the lumen [mm]; without it the model is the lumen alone.
+    #[arg(long = "wall-thickness", allow_negative_numbers = true)]
+    pub wall_thickness: Option<f64>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+#[derive(Args, Debug)]
 pub struct VmtkArgs {
     /// VMTK centerlines (.vtp, VTK XML PolyData as vmtkcenterlines writes it: ascii, binary or appended, zlib or not) [mm].
     #[arg(long, value_name = "FILE")]
@@ -392,6 +416,7 @@ pub fn request(c: &Command) -> Result<(Request, &Common), Error> {
         }
         Command::Patient(a) => (ModelRequest::Patient(patient(a)?), &a.common),
         Command::Vmtk(a) => (ModelRequest::Vmtk(vmtk(a)?), &a.common),
+        Command::SimVascular(a) => (ModelRequest::SimVascular(simvascular(a)?), &a.common),
         _ => return Err(Error::Input("not a single-run subcommand".into())),
     };
     Ok((Request { model, options: options(common) }, common))
@@ -449,6 +474,15 @@ fn patient(a: &PatientArgs) -> Result<aneumesh::Patient, Error> {
     p.ilt_width = a.crescent.ilt_width;
     p.profile_axis = a.profile_axis;
     Ok(p)
+}
+
+fn simvascular(a: &SimVascularArgs) -> Result<aneumesh::SimVascular, Error> {
+    let read = match (&a.project, &a.path, &a.segmentations) {
+        (Some(dir), _, _) => aneumesh::simvascular::read_project(dir)?,
+        (None, Some(p), Some(s)) => aneumesh::simvascular::read(p, s)?,
+        _ => return Err(Error::Input("give --path and --segmentations, or --project".into())),
+    };
+    Ok(aneumesh::SimVascular { units: a.units, wall_thickness: a.wall_thickness, ..read })
 }
 
 fn vmtk(a: &VmtkArgs) -> Result<aneumesh::Vmtk, Error> {
@@ -630,6 +664,16 @@ mod tests {
             };
             round_trip(&Request { model: ModelRequest::Vmtk(v), options: unusual_options() });
         }
+    }
+
+    #[test]
+    fn simvascular_requests_round_trip() {
+        let fixture = |f: &str| format!("{}/../io/tests/fixtures/simvascular/{f}", env!("CARGO_MANIFEST_DIR"));
+        let read =
+            aneumesh::simvascular::read(Path::new(&fixture("bent.pth")), Path::new(&fixture("bent.ctgr"))).unwrap();
+        round_trip(&Request { model: ModelRequest::SimVascular(read.clone()), options: Options::default() });
+        let v = aneumesh::SimVascular { units: aneumesh::Units::Cm, wall_thickness: Some(0.2), ..read };
+        round_trip(&Request { model: ModelRequest::SimVascular(v), options: unusual_options() });
     }
 
     #[test]

@@ -20,9 +20,10 @@ use glam::{DVec2, DVec3};
 /// centerline: beyond it neighbouring sections would sweep sideways rather than along.
 pub const MAX_TILT_DEGREES: f64 = 60.0;
 
-/// Below this angle (radians) a given normal is taken as the base frame's own: the check that
-/// sections files used to make, so files whose normals agree keep their bytes.
-pub const SAME_PLANE: f64 = 1.5e-3;
+/// Below this angle (radians) a given normal is taken as the base frame's own: round-off, so
+/// a normal that states the perpendicular plane gives exactly the untilted loft, while any
+/// real tilt (a segmentation's plane 0.05 degrees off the spline's) is honoured.
+pub const SAME_PLANE: f64 = 1e-12;
 
 /// The rotation that turns `base`'s tangent onto the unit `normal`, as coordinates on the base
 /// frame's (normal, binormal); zero when they agree within `SAME_PLANE`.
@@ -71,7 +72,7 @@ impl Tilts {
         }
         for (i, w) in at.iter().enumerate() {
             let deg = w.length().to_degrees();
-            if !(deg <= MAX_TILT_DEGREES) {
+            if deg.is_nan() || deg > MAX_TILT_DEGREES {
                 return Err(SweepError::input(
                     format!("{}.normal", names[i]),
                     format!("{deg:.2} degrees from the centerline's tangent"),

@@ -54,6 +54,7 @@ __all__ = [
     "sections",
     "patient",
     "vmtk",
+    "simvascular",
     "cohort",
     "build",
     "__version__",
@@ -532,6 +533,27 @@ def vmtk(centerlines: Any, **options: Any) -> Model:
     Raises ValueError (bad input, naming the field), GeometryError, or OSError.
     """
     return build(_request("vmtk", {"centerlines": _readable(centerlines), **options}))
+
+
+def simvascular(path: Any = None, segmentations: Any = None, project: Any = None, **options: Any) -> Model:
+    """A vessel from a SimVascular path (``.pth``) and its segmentations (``.ctgr``), or from a
+    project folder with one vessel (its ``Paths/`` and ``Segmentations/``).
+
+    The centerline is the path's own points; each contour is a section in its own plane, at its
+    path point, so the lumen passes through every contour.
+
+    Args:
+        path: the ``.pth`` file. segmentations: its ``.ctgr`` file.
+        project: a project folder instead of the two files.
+        **options: the CLI's ``aneumesh simvascular`` flags with ``_`` for ``-``: ``units``
+            (``"mm"``, or ``"cm"``: scaled by 10), ``wall_thickness`` (a wall outside the
+            lumen, mm), and the options of every mode (see :func:`sections`).
+
+    Raises ValueError (bad input, naming the file, contour and value), GeometryError, or OSError.
+    """
+    fields = {k: _readable(v) for k, v in
+              (("path", path), ("segmentations", segmentations), ("project", project)) if v is not None}
+    return build(_request("simvascular", {**fields, **options}))
 
 
 @dataclass(frozen=True)

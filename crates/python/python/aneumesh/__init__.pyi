@@ -24,6 +24,7 @@ __all__ = [
     "sections",
     "patient",
     "vmtk",
+    "simvascular",
     "cohort",
     "build",
     "__version__",
@@ -259,6 +260,37 @@ def vmtk(
 ) -> Model:
     """A vessel from a VMTK centerlines file and its radius array. Raises ValueError,
     GeometryError or OSError."""
+
+def simvascular(
+    path: Optional[PathLike] = ...,
+    segmentations: Optional[PathLike] = ...,
+    project: Optional[PathLike] = ...,
+    *,
+    units: Literal["mm", "cm"] = ...,
+    wall_thickness: float = ...,
+    formats: Sequence[str] = ...,
+    volume: Literal["tet4", "tet10", "hex8"] = ...,
+    wall_layers: int = ...,
+    ilt_layers: int = ...,
+    bl_first_height: float = ...,
+    bl_growth: float = ...,
+    bl_count: int = ...,
+    binary: bool = ...,
+    stl_ascii: bool = ...,
+    vtp_binary: bool = ...,
+    edge_length: float = ...,
+    segments: int = ...,
+    chord_tol: float = ...,
+    extend_inlet: float = ...,
+    extend_outlet: float = ...,
+    ilt_cutoff: float = ...,
+    interp: Literal["pchip", "c2"] = ...,
+    threads: int = ...,
+    preview: bool = ...,
+    preview_title: str = ...,
+) -> Model:
+    """A vessel from a SimVascular path and its segmentations, or a project folder with one
+    vessel. Raises ValueError, GeometryError or OSError."""
 
 def cohort(spec: PathLike) -> Iterator[Case]:
     """The cases of a cohort spec, in case order (each built by Case.build())."""
