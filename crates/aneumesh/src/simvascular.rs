@@ -108,14 +108,16 @@ pub fn case(v: &SimVascular, o: &Options) -> Result<Case> {
         })
         .collect();
     let planes = cases::station_planes(&placed, Some(on), FrameMode::RotationMinimising).map_err(|e| prefixed(v, e))?;
+    if let Some(t) = v.wall_thickness {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::Input(format!("wall_thickness = {t}: must be a positive thickness in mm")));
+        }
+    }
     let mut input = Vec::with_capacity(placed.len());
     for ((c, sec), f) in v.contours.iter().zip(placed).zip(&planes.frames) {
         let (center, lumen) = section_shape(v, c, f, scale)?;
         let mut shapes = vec![lumen];
         if let Some(t) = v.wall_thickness {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(Error::Input(format!("wall_thickness = {t}: must be a positive thickness in mm")));
-            }
             shapes.push(Shape::Offset { base: Box::new(shapes[0].clone()), by: t });
         }
         input.push(SectionInput { center, shapes, ..sec });
