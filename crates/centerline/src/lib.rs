@@ -594,29 +594,51 @@ impl Centerline {
     }
 
     /// The point of the curve closest to `p`, as (arc length, distance): dense samples (64 per
-    /// spline segment) pick the nearest, then golden-section search on the sample intervals
-    /// either side of it refines the arc length. For placing stations given by their origin on
-    /// a given centerline, where the origin lies on the curve or very close to it.
+    /// spline segment, evaluated in each segment's own parameter, which is cheap where arc
+    /// length is not) pick the nearest, then golden-section search in that parameter on the
+    /// sample intervals either side of it refines it, and one arc-length integral converts it.
+    /// For placing stations given by their origin on a given centerline, where the origin lies
+    /// on the curve or very close to it.
     pub fn closest(&self, p: DVec3) -> (f64, f64) {
-        let dist = |s: f64| (self.point(s) - p).length();
-        let mut best = (0.0, dist(0.0));
-        let mut gap = self.length;
-        for i in 0..self.segs.len() {
-            let (lo, hi) = (self.seg_s[i], self.seg_s[i + 1]);
-            let step = (hi - lo) / Tol::CURVATURE_SAMPLES as f64;
-            for j in 1..=Tol::CURVATURE_SAMPLES {
-                let s = if j == Tol::CURVATURE_SAMPLES { hi } else { lo + step * j as f64 };
-                let d = dist(s);
-                if d < best.1 {
-                    best = (s, d);
-                    gap = step;
+        let n = Tol::CURVATURE_SAMPLES;
+        let dist = |seg: usize, u: f64| (spline::eval(&self.segs[seg], u) - p).length();
+        let mut best = (0, 0.0, dist(0, 0.0));
+        for seg in 0..self.segs.len() {
+            for j in 1..=n {
+                let u = j as f64 / n as f64;
+                let d = dist(seg, u);
+                if d < best.2 {
+                    best = (seg, u, d);
                 }
             }
         }
+        let step = 1.0 / n as f64;
+        let (seg, u0, _) = best;
+        // A best sample at a segment's end may have its minimum just inside the next segment.
+        let mut found = self.refine_closest(p, seg, u0, step);
+        if u0 == 1.0 && seg + 1 < self.segs.len() {
+            let next = self.refine_closest(p, seg + 1, 0.0, step);
+            if next.2 < found.2 {
+                found = next;
+            }
+        }
+        let (seg, u, d) = found;
+        let s = if self.straight {
+            (spline::eval(&self.segs[0], u) - self.segs[0][0]).length()
+        } else {
+            self.arc_at(seg, u)
+        };
+        (s.clamp(0.0, self.length), d)
+    }
+
+    /// Golden-section search for the distance's minimum on segment `seg`'s parameters within
+    /// `step` of `u0`: (segment, parameter, distance), never worse than at `u0`.
+    fn refine_closest(&self, p: DVec3, seg: usize, u0: f64, step: f64) -> (usize, f64, f64) {
+        let dist = |u: f64| (spline::eval(&self.segs[seg], u) - p).length();
         let ratio = 0.5 * (5.0f64.sqrt() - 1.0);
-        let (mut lo, mut hi) = ((best.0 - gap).max(0.0), (best.0 + gap).min(self.length));
+        let (mut lo, mut hi) = ((u0 - step).max(0.0), (u0 + step).min(1.0));
         for _ in 0..Tol::GOLDEN_MAX {
-            if hi - lo <= Tol::GOLDEN_REL * self.length.max(1.0) {
+            if hi - lo <= Tol::GOLDEN_REL {
                 break;
             }
             let (x1, x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
@@ -626,11 +648,11 @@ impl Centerline {
                 lo = x1;
             }
         }
-        let s = 0.5 * (lo + hi);
-        if dist(s) < best.1 {
-            (s, dist(s))
+        let mid = 0.5 * (lo + hi);
+        if dist(mid) < dist(u0) {
+            (seg, mid, dist(mid))
         } else {
-            best
+            (seg, u0, dist(u0))
         }
     }
 

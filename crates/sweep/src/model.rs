@@ -1215,6 +1215,10 @@ fn loft_region_volumes(
 ) -> Result<Vec<f64>, SweepError> {
     let (s, w) = gauss_points(rings);
     let frames = loft.frames(&s).map_err(SweepError::Frames)?;
+    let dn = match loft.tilts() {
+        Some(_) => Some(normal_rates(loft, &s)?),
+        None => None,
+    };
     let nb = stack.boundaries.len();
     // The grid's rays (the table's even angles): the trapezoid rule on them is already far
     // inside the mesh's own chordal error.
@@ -1231,7 +1235,7 @@ fn loft_region_volumes(
         .into_par_iter()
         .map(|i| {
             let (area, moment) = section_moments(loft, stack, table, &cs, s[i]);
-            let rate = SweepRate::at(loft, &frames[i], s[i]);
+            let rate = SweepRate::at(loft, &frames[i], s[i], dn.as_ref().map(|d| d[i]));
             (0..nb)
                 .map(|ri| {
                     let (a, mo) = if ri == 0 {
@@ -1251,6 +1255,16 @@ fn loft_region_volumes(
         }
     }
     Ok(v)
+}
+
+/// The section plane normal's derivative N' at each s, by central differences of the frames
+/// (all in one call, so the rotation-minimising frame is integrated once): its error, h^2 times
+/// the third derivative, is far below the quadrature's.
+fn normal_rates(loft: &Loft, s: &[f64]) -> Result<Vec<DVec3>, SweepError> {
+    let h = 1e-5 * loft.length();
+    let ends: Vec<f64> = s.iter().flat_map(|&si| [(si - h).max(0.0), (si + h).min(loft.length())]).collect();
+    let f = loft.frames(&ends).map_err(SweepError::Frames)?;
+    Ok((0..s.len()).map(|i| (f[2 * i + 1].tangent - f[2 * i].tangent) / (ends[2 * i + 1] - ends[2 * i])).collect())
 }
 
 /// Five-point Gauss-Legendre points and weights on every ring interval.
@@ -1325,9 +1339,10 @@ struct SweepRate {
 }
 
 impl SweepRate {
-    fn at(loft: &Loft, frame: &Frame, si: f64) -> SweepRate {
-        if loft.tilts().is_some() {
-            return SweepRate::tilted(loft, frame, si);
+    /// `dn` is the plane normal's derivative, given for sections in given planes.
+    fn at(loft: &Loft, frame: &Frame, si: f64, dn: Option<DVec3>) -> SweepRate {
+        if let Some(dn) = dn {
+            return SweepRate::tilted(loft, frame, si, dn);
         }
         match loft.frame_mode() {
             FrameMode::FixedZ => {
@@ -1348,13 +1363,8 @@ impl SweepRate {
     /// Sections in given planes: a point (u, v) of the section at s moves at
     /// t + u e1' + v e2' (t the centerline's tangent, e1, e2 the plane's axes), so the plane of
     /// normal N sweeps A (t . N) + m_u (e1' . N) + m_v (e2' . N) per unit arc length, and
-    /// e' . N = -e . N'. N' is a central difference of the frames, whose error (h^2 times the
-    /// third derivative) is far below the quadrature's.
-    fn tilted(loft: &Loft, frame: &Frame, si: f64) -> SweepRate {
-        let h = 1e-5 * loft.length();
-        let (a, b) = ((si - h).max(0.0), (si + h).min(loft.length()));
-        let f = loft.frames(&[a, b]).expect("arc lengths inside the centerline");
-        let dn = (f[1].tangent - f[0].tangent) / (b - a);
+    /// e' . N = -e . N' (`normal_rates`).
+    fn tilted(loft: &Loft, frame: &Frame, si: f64, dn: DVec3) -> SweepRate {
         SweepRate {
             dz: loft.centerline().tangent(si).dot(frame.tangent),
             bend: Some((1.0, DVec2::new(frame.normal.dot(dn), frame.binormal.dot(dn)))),
