@@ -10,7 +10,9 @@ Cases: the sample data/simvascular/aorta.{pth,ctgr} (15 contours of 48 points) a
 vessel generated here deterministically with tests/validate/svfiles.py (a gently bent path of
 401 points, 100 contours of 128 points). Each command runs --repeats times (round robin, each
 into a fresh temporary folder, STL only); the median wall-clock time of each is printed side
-by side. Not part of the test suite.
+by side, and the median of the report's own "inputs_and_loft" stage (reading the input and
+building the loft, where the two modes differ; the sampling and writing after it are the
+same work), which a busy machine disturbs less. Not part of the test suite.
 
 Run:   cargo build --release -p aneumesh-cli && python3 scripts/bench-import.py [--bin PATH] [--repeats N]
 """
@@ -109,15 +111,17 @@ def generated(folder: Path, n_contours=100, n_points=128) -> tuple[Path, Path]:
     return pth, ctgr
 
 
-def run_once(binary: Path, args: list, tmp: Path) -> float:
+def run_once(binary: Path, args: list, tmp: Path) -> tuple[float, float]:
+    """(wall-clock seconds, the report's inputs_and_loft stage in seconds) of one run."""
     with tempfile.TemporaryDirectory(prefix="out-", dir=tmp) as out:
         cmd = [str(binary), *map(str, args), *FLAGS, "--out", out]
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
         dt = time.perf_counter() - t0
-    if proc.returncode != 0:
-        sys.exit(f"{' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr}")
-    return dt
+        if proc.returncode != 0:
+            sys.exit(f"{' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr}")
+        stage = json.loads((Path(out) / "report.json").read_text())["timings_ms"]["inputs_and_loft"] / 1e3
+    return dt, stage
 
 
 def main():
@@ -141,13 +145,15 @@ def main():
             for _ in range(a.repeats):
                 for k, args in cmds.items():
                     times[k].append(run_once(a.bin, args, tmp))
-            med = {k: statistics.median(v) for k, v in times.items()}
+            med = {k: [statistics.median(x[j] for x in v) for j in (0, 1)] for k, v in times.items()}
             rows.append((f"{label} ({nc} contours, {npts} points)", med["simvascular"], med["sections"]))
     w = max(len(r[0]) for r in rows)
-    print(f"median wall time of {a.repeats} runs each ({' '.join(FLAGS)}), {a.bin}")
-    print(f"{'case':<{w}}  {'simvascular [s]':>15}  {'sections [s]':>12}  {'ratio':>6}")
+    print(f"medians of {a.repeats} runs each ({' '.join(FLAGS)}), {a.bin}")
+    print(f"{'':<{w}}  {'wall time [s]':^30}  {'inputs_and_loft stage [s]':^30}")
+    print(f"{'case':<{w}}  {'simvascular':>11}  {'sections':>9}  {'ratio':>6}  {'simvascular':>11}  {'sections':>9}  {'ratio':>6}")
     for label, sv, se in rows:
-        print(f"{label:<{w}}  {sv:>15.3f}  {se:>12.3f}  {sv / se:>6.2f}")
+        print(f"{label:<{w}}  {sv[0]:>11.3f}  {se[0]:>9.3f}  {sv[0] / se[0]:>6.2f}"
+              f"  {sv[1]:>11.3f}  {se[1]:>9.3f}  {sv[1] / se[1]:>6.2f}")
 
 
 if __name__ == "__main__":

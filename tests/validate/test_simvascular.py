@@ -286,11 +286,9 @@ def test_lumen_passes_through_every_contour(built, name):
     for k, c in enumerate(ves.contours):
         i = c["path_point"]["id"]
         n = ves.tan[i]
-        # The station's ring lies in the contour's plane itself: cut a hair beside it. The end
-        # rings (and caps) lie in their planes to within ~1e-5 mm (the loft's end frames are
-        # not bit-exact, a tilt of ~1e-6 rad): cut 1e-4 mm into the lumen there, which moves
-        # the area by under 2 (dr/ds) 1e-4 / r, 1e-5.
-        eps = {0: 1e-4, K - 1: -1e-4}.get(k, 1e-7)
+        # The station's ring lies in the contour's plane itself: cut a hair beside it, into the
+        # lumen at the two ends (the caps lie in the end contours' planes).
+        eps = {0: 1e-7, K - 1: -1e-7}.get(k, 1e-7)
         got = slice_area(v, t, ves.pos[i] + eps * n, n)
         want = ves.polygon_area(k)
         assert abs(got / want - 1) < 0.005, (name, k, got, want)
@@ -299,13 +297,13 @@ def test_lumen_passes_through_every_contour(built, name):
 @pytest.mark.parametrize("name", list(VESSELS))
 def test_path_is_cut_at_the_end_contours(built, name):
     """The lumen lies between the first and last contours' planes (the path runs on past them),
-    its caps in them (to 1e-4 mm, see above)."""
+    its caps in them (to round-off)."""
     ves, case, _, _ = built(name)
     v, _ = case.obj("lumen")
     first, last = (ves.contours[j]["path_point"]["id"] for j in (0, -1))
     lo = (v - ves.pos[first]) @ ves.tan[first]
     hi = (v - ves.pos[last]) @ ves.tan[last]
-    assert abs(lo.min()) < 1e-4 and abs(hi.max()) < 1e-4, (lo.min(), hi.max())
+    assert abs(lo.min()) < 1e-9 and abs(hi.max()) < 1e-9, (lo.min(), hi.max())
 
 
 @pytest.mark.parametrize("name", list(VESSELS))
@@ -341,8 +339,14 @@ def test_units_cm(tmp_path):
     inp = cm.report["inputs"]
     assert inp["units"] == "cm" and inp["scale_to_mm"] == 10, inp
     assert rel(cm.region("lumen")["volume"], mm.region("lumen")["volume"]) < 1e-6
+    # The same vertices on the vessel's side, in the same order. The caps' interior points
+    # (a 2D mesh of each end section) may come out differently from inputs that differ by
+    # round-off (x 0.1 x 10), so only their count and plane are compared.
     a, b = mm.obj("lumen")[0], cm.obj("lumen")[0]
-    assert a.shape == b.shape and np.abs(a - b).max() < 1e-6, np.abs(a - b).max()
+    assert a.shape == b.shape
+    side = (a[:, 2] > 1e-6) & (a[:, 2] < 100 - 1e-6)
+    assert side.sum() > len(a) // 2 and np.abs(a[side] - b[side]).max() < 1e-9, np.abs(a[side] - b[side]).max()
+    assert np.all((b[~side, 2] < 1e-9) | (b[~side, 2] > 100 - 1e-9))
     np.testing.assert_allclose(cm.report["loft"]["station_arc_lengths"],
                                mm.report["loft"]["station_arc_lengths"], rtol=1e-9, atol=1e-9)
     big = run_ok(args_for(*ves.write(tmp_path / "mm_as_cm"), "--units", "cm", "--edge-length", "10"),
@@ -525,3 +529,46 @@ def test_bad_units(tmp_path, units):
     pth, ctgr = straight().write(tmp_path / "in")
     out = tmp_path / "out"
     assert_refused(run([*args_for(pth, ctgr), "--units", units, "--out", out]), out, r"units|unit")
+
+
+# --------------------------------------------------------------------------------------------
+# The sample
+
+
+def read_contours(ctgr: Path) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(path point pos, tangent, contour points) of each contour of a .ctgr (ElementTree; the
+    file's two top-level elements are parsed wrapped)."""
+    import xml.etree.ElementTree as ET
+
+    text = ctgr.read_text()
+    text = text[text.index("?>") + 2:] if text.startswith("<?xml") else text
+    out = []
+    for c in ET.fromstring(f"<f>{text}</f>").iter("contour"):
+        pp = c.find("path_point")
+        xyz = lambda e: [float(e.get(k)) for k in "xyz"]  # noqa: E731
+        out.append((np.array(xyz(pp.find("pos"))), np.array(xyz(pp.find("tangent"))),
+                    np.array([xyz(p) for p in c.find("contour_points").iter("point")])))
+    return out
+
+
+def test_sample(tmp_path):
+    """data/simvascular: valid, through every contour (the sample's 48-point contours are
+    sampled at 96 rays), and the project folder builds the same bytes."""
+    sample = Path(__file__).resolve().parents[2] / "data" / "simvascular"
+    a = run_ok(args_for(sample / "aorta.pth", sample / "aorta.ctgr"), tmp_path / "a")
+    assert_valid_case(a)
+    cs = read_contours(sample / "aorta.ctgr")
+    assert a.report["inputs"]["contours"] == len(cs) == 15
+    v, t = a.obj("lumen")
+    for k, (pos, tan, pts) in enumerate(cs):
+        n = tan / np.linalg.norm(tan)
+        u = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+        u /= np.linalg.norm(u)
+        w = np.cross(n, u)
+        x, y = (pts - pos) @ u, (pts - pos) @ w
+        want = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        eps = -1e-7 if k == len(cs) - 1 else 1e-7
+        got = slice_area(v, t, pos + eps * n, n)
+        assert abs(got / want - 1) < 0.005, (k, got, want)
+    run_ok(["simvascular", "--project", sample / "project", *RUN], tmp_path / "b")
+    assert (tmp_path / "a" / "lumen.stl").read_bytes() == (tmp_path / "b" / "lumen.stl").read_bytes()
