@@ -64,6 +64,14 @@ pub enum SweepError {
     /// How to fix: give planes that turn more slowly along the vessel (contours further apart
     /// or closer to perpendicular to the path).
     PlanesCross { s0: f64, s1: f64, by: f64 },
+    /// Two parts of the sweep that are not neighbours along it meet: the outer wall of the ring
+    /// interval about arc length `s0` intersects that of the interval about `s1`, whose centres
+    /// come within `distance` mm of each other while the outer wall reaches up to `radius` mm
+    /// from them.
+    ///
+    /// How to fix: a centerline that does not double back (origins in order along the vessel)
+    /// and does not coil tighter than the vessel's diameter.
+    Overlap { s0: f64, s1: f64, distance: f64, radius: f64 },
     /// An end cap could not be triangulated (the outlet's when `outlet`, else the inlet's);
     /// the cause says why.
     ///
@@ -135,6 +143,10 @@ impl fmt::Display for SweepError {
                 f,
                 "the given section planes cross inside the vessel between arc lengths {s0:.3} and {s1:.3} mm: the outer wall of one section lies {by:.3} mm behind the other's plane. Give contours further apart or closer to perpendicular to the path"
             ),
+            SweepError::Overlap { s0, s1, distance, radius } => write!(
+                f,
+                "the sweep comes back within {distance:.3} mm of itself: its parts at arc lengths {s0:.3} and {s1:.3} mm intersect, where the outer wall reaches {radius:.3} mm from the centerline. The centerline must not double back (give the origins in order along the vessel) or coil tighter than the vessel's diameter"
+            ),
             SweepError::Cap { region, outlet, source } => write!(
                 f,
                 "the {} cap of region {} cannot be triangulated: {source}",
@@ -180,5 +192,9 @@ mod tests {
         assert!(e.is_input() && e.source().is_some());
         let fold = SweepError::Fold { s: 1.0, reach: 2.0, radius: 2.0, radius_of_curvature: 1.5 };
         assert!(!fold.is_input() && fold.source().is_none());
+        let overlap = SweepError::Overlap { s0: 12.5, s1: 140.25, distance: 3.0, radius: 10.0 };
+        assert!(!overlap.is_input() && overlap.source().is_none());
+        let m = overlap.to_string();
+        assert!(m.contains("arc lengths 12.500 and 140.250 mm") && m.contains("within 3.000 mm"), "{m}");
     }
 }

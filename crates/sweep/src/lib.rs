@@ -14,6 +14,7 @@ pub mod interp;
 pub mod loft;
 pub mod model;
 pub mod nurbs;
+mod overlap;
 pub mod planes;
 
 pub mod section;

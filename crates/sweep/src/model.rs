@@ -579,9 +579,9 @@ pub fn grid_size(
 /// The steps, each a function below: (1) the grid's size and its rings, one at every station;
 /// (2) the rings' frames, with the fold check on finer samples; (3) every selected boundary's
 /// radius on the grid, checked for a positive lumen and for pinches; (4) vertex ids, merged
-/// where a layer is absent, and positions; (5) the exact loft's region volumes; (6) each
-/// region's tube triangles and end caps; (7) the proof that regions whose layer ends part of
-/// the way round are closed.
+/// where a layer is absent, and positions, then the check that distinct parts of the sweep do
+/// not meet (`overlap`); (5) the exact loft's region volumes; (6) each region's tube triangles
+/// and end caps; (7) the proof that regions whose layer ends part of the way round are closed.
 pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tolerances) -> Result<Model, SweepError> {
     // 1. Checks the resolution and the stack, and refuses a grid too large to allocate.
     let (n, steps, table) = grid_size(loft, stack, res)?;
@@ -603,6 +603,10 @@ pub fn build_model(loft: &Loft, stack: &LayerStack, res: &Resolution, tol: &Tole
         let positions = grid.place(&owner, &frames, &ring_centers, &cos_sin);
         (vids, positions)
     };
+    // 4b. Distinct parts of the sweep must not meet (`overlap`), on the outer wall as written.
+    let (nb, outer) = (stack.boundaries.len(), stack.boundaries.len() - 1);
+    let outer_at = |k: usize, j: usize| positions[vids[(k * nb + outer) * n + j] as usize];
+    crate::overlap::check_overlap(&rings, &frames, &ring_centers, n, outer_at, |k, j| quad_tris(k, j, n))?;
     // 5. On a straight centerline the integrand is a polynomial of degree at most 9 between
     // stations (squares and cubes of cubic interpolants), which five-point Gauss-Legendre
     // integrates exactly per station interval; a bend's sweep rate is not polynomial, so there
@@ -852,7 +856,7 @@ impl<'a> Grid<'a> {
 /// index, for every quad of every layer: a volume mesher that splits prisms by the same rule
 /// gets exactly these faces, and a rule by a total order can never make the cyclic diagonals
 /// that stop a prism from splitting into three tetrahedra. Outward orientation.
-fn quad_tris(k: usize, j: usize, n: usize) -> [[(usize, usize); 3]; 2] {
+pub(crate) fn quad_tris(k: usize, j: usize, n: usize) -> [[(usize, usize); 3]; 2] {
     let (a, bb, c, d) = ((k, j), (k, j + 1), (k + 1, j + 1), (k + 1, j));
     if j + 1 == n {
         [[a, bb, d], [bb, c, d]]
