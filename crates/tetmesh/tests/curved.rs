@@ -308,15 +308,24 @@ fn fold_check_fires_exactly_where_the_outer_layer_reaches_the_radius_of_curvatur
 fn folding_is_real_beyond_the_radius_of_curvature() {
     // The check is not conservative: with it switched off, an outer wall 5% beyond the radius
     // of curvature really folds (the adventitia's surface cuts itself on the inner side of the
-    // bend), while one just inside it is a valid solid at the default resolution.
+    // bend: the global overlap check, which decides exactly, finds it as two parts of the sweep
+    // that meet), while one just inside it is a valid solid at the default resolution.
     let cl = arch(ARCH_RADII, 0).0.centerline().clone();
     let rho = 1.0 / cl.max_curvature(0.0, cl.length()).1;
     let off = Tolerances { fold_margin: -1e9, ..Default::default() };
     let (loft, stack) = arch([12.0, 12.5, 13.0, 1.05 * rho], 0);
-    let m = build_model(&loft, &stack, &coarse(), &off).unwrap();
-    let outer = m.regions().iter().position(|r| r.region == Region::Adventitia).unwrap();
-    let (mesh, _) = m.region_mesh(outer);
-    assert!(!find_self_intersections(&mesh, 1).is_empty(), "a sweep beyond the radius of curvature did not fold");
+    match build_model(&loft, &stack, &coarse(), &off) {
+        Err(SweepError::Overlap { .. }) => {}
+        Ok(m) => {
+            let outer = m.regions().iter().position(|r| r.region == Region::Adventitia).unwrap();
+            let (mesh, _) = m.region_mesh(outer);
+            assert!(
+                !find_self_intersections(&mesh, 1).is_empty(),
+                "a sweep beyond the radius of curvature did not fold"
+            );
+        }
+        Err(e) => panic!("expected a fold, got {e}"),
+    }
     let (loft, stack) = arch([12.0, 12.5, 13.0, rho * (1.0 - 1e-5)], 0);
     let m = build_model(&loft, &stack, &Resolution::default(), &Tolerances::default()).unwrap();
     check_surfaces(&m);
