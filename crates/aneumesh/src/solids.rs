@@ -174,6 +174,10 @@ struct Evaluator<'a> {
 }
 
 impl Evaluator<'_> {
+    /// The solid of `e`. A run of unions or of intersections (`a + b + c + ...`) is one
+    /// multi-way step (`csg::nary`), its operands evaluated once each (a repeated one is
+    /// dropped: a + a is a); two operands are one boolean. The lofted solids were checked for
+    /// self-intersections and booleans keep that, so none of them searches again.
     fn eval(&mut self, e: &Expr, field: &str) -> Result<TriMesh, Error> {
         let key = e.text(&self.names);
         if let Some(m) = self.cache.get(&key) {
@@ -181,9 +185,18 @@ impl Evaluator<'_> {
         }
         let mesh = match e {
             Expr::Solid(i) => self.solids[*i].mesh.clone(),
+            Expr::Apply(_, op @ (Op::Union | Op::Intersection), _) if e.operands(*op).len() > 2 => {
+                let mut seen = BTreeSet::new();
+                let operands: Vec<&Expr> =
+                    e.operands(*op).into_iter().filter(|o| seen.insert(o.text(&self.names))).collect();
+                let meshes = operands.iter().map(|o| self.eval(o, field)).collect::<Result<Vec<_>, _>>()?;
+                let all =
+                    if *op == Op::Union { csg::nary::union_all(meshes) } else { csg::nary::intersect_all(meshes) };
+                all.map_err(|err| Error::Geometry(format!("{field}: {key}: {err}")))?
+            }
             Expr::Apply(a, op, b) => {
                 let (ma, mb) = (self.eval(a, field)?, self.eval(b, field)?);
-                csg::boolean(&ma, &mb, *op)
+                csg::boolean_trusted(&ma, &mb, *op)
                     .map_err(|err| match err {
                         CsgError::Invalid { input, problem } => {
                             let side = if input == "A" { a.text(&self.names) } else { b.text(&self.names) };
@@ -197,6 +210,64 @@ impl Evaluator<'_> {
         self.cache.insert(key, mesh.clone());
         Ok(mesh)
     }
+}
+
+/// Step 2, end: every lofted solid is checked for self-intersections once (exact predicates),
+/// so the booleans after it need not search their operands again (`csg::boolean_trusted`): a
+/// boolean's result is free of them when its inputs are.
+fn check_solids(solids: &[Solid]) -> Result<(), Error> {
+    let found: Vec<Option<(u32, u32)>> = solids.par_iter().map(|s| csg::self_intersection(&s.mesh, None)).collect();
+    match solids.iter().zip(found).find_map(|(s, f)| f.map(|p| (s, p))) {
+        Some((s, (i, j))) => Err(Error::Geometry(format!(
+            "solids.{}: the loft intersects itself (its triangles {i} and {j} cross); no boolean of it is a solid: space the stations so the solid does not fold back onto itself",
+            s.name
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Two regions whose intersection has more than this fraction of the smaller one's volume
+/// overlap (an interface the booleans built from both sides has none at all; this only
+/// absorbs the rounding of constructed points).
+const OVERLAP_VOLUME: f64 = 1e-9;
+
+/// Step 4, end: regions must not overlap (`lumen: inner`, `wall: outer` would count the lumen
+/// twice). Each pair whose boxes meet is intersected exactly; one whose intersection has volume
+/// is refused, naming both regions. A pair the boolean cannot decide (a robustness failure)
+/// gives a warning instead.
+fn check_overlaps(meshes: &[TriMesh], fields: &[String], warnings: &mut Vec<String>) -> Result<(), Error> {
+    let boxes: Vec<_> = meshes.iter().map(|m| m.bounds()).collect();
+    let meet = |i: usize, j: usize| match (boxes[i], boxes[j]) {
+        (Some(a), Some(b)) => a.0.cmple(b.1).all() && b.0.cmple(a.1).all(),
+        _ => false,
+    };
+    let pairs: Vec<(usize, usize)> = (0..meshes.len())
+        .flat_map(|i| (i + 1..meshes.len()).map(move |j| (i, j)))
+        .filter(|&(i, j)| meet(i, j))
+        .collect();
+    let results: Vec<_> = pairs
+        .par_iter()
+        .map(|&(i, j)| csg::boolean_trusted(&meshes[i], &meshes[j], Op::Intersection).map(|b| b.mesh.signed_volume()))
+        .collect();
+    for (&(i, j), r) in pairs.iter().zip(results) {
+        match r {
+            Ok(v) => {
+                let smaller = meshes[i].signed_volume().min(meshes[j].signed_volume());
+                if v > OVERLAP_VOLUME * smaller {
+                    return Err(Error::Input(format!(
+                        "{} and {} overlap: their intersection has volume {v:.6} mm^3 ({:.3}% of the smaller); regions must not share volume, so subtract one from the other (wall = outer - lumen, lumen = lumen)",
+                        fields[i],
+                        fields[j],
+                        100.0 * v / smaller
+                    )));
+                }
+            }
+            Err(e) => {
+                warnings.push(format!("{} and {}: could not check that they do not overlap: {e}", fields[i], fields[j]))
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Step 3 of the module doc: the expressions to evaluate. Where region X is `P - Q` and Q is
@@ -768,8 +839,12 @@ fn check_rewrite(m: &TriMesh, before: (f64, f64), after: (f64, f64), field: &str
     if let Some(&(a, b)) = find_self_intersections(m, 1).first() {
         return Err(Error::Geometry(format!("{field}: triangles {a} and {b} intersect after {step}")));
     }
-    let changed = |x: f64, y: f64| (x - y).abs() > SAME_SURFACE * y.abs();
-    if changed(after.0, before.0) || changed(after.1, before.1) {
+    let changed = |x: f64, y: f64, scale: f64| (x - y).abs() > SAME_SURFACE * scale;
+    // A cap point rounded in its plane moves the volume by its area times its distance from
+    // the origin, so far from the origin (many solids side by side) the volume's allowance
+    // grows with the cap area times the mesh's size, not with the volume alone.
+    let size = m.bounds().map_or(0.0, |(lo, hi)| lo.abs().max(hi.abs()).max_element());
+    if changed(after.0, before.0, before.0.abs() + before.1 * size) || changed(after.1, before.1, before.1.abs()) {
         return Err(Error::Geometry(format!(
             "{field}: volume {} and cap area {} became {} and {} after {step}",
             before.0, before.1, after.0, after.1
@@ -855,6 +930,7 @@ pub fn build(input: &SolidsInput, o: &Options, tol: &Tolerances, t0: Instant) ->
         .collect::<Result<Vec<_>>>()?;
     let res = resolution(o);
     let solids = loft_solids(input, &res, tol)?;
+    check_solids(&solids)?;
     let t_loft = t0.elapsed();
     let built = combine(&solids, &names, &regions, &fields, &exprs, tol)?;
     let t_caps = t0.elapsed();
@@ -913,6 +989,8 @@ fn combine(
         check_closed_oriented(&m).map_err(|e| Error::Geometry(format!("{}: not a closed solid: {e}", fields[i])))?;
         meshes.push(m);
     }
+    let mut overlap_warnings = Vec::new();
+    check_overlaps(&meshes, fields, &mut overlap_warnings)?;
     let t_bool = t0.elapsed();
     let region_ids: Vec<Region> = regions.iter().map(|(r, _)| *r).collect();
     // Steps 5 and 7 rewrite triangles but never the surface: what each must keep.
@@ -931,7 +1009,8 @@ fn combine(
         check_rewrite(m, before[i], measure(m, &source_is_cap), &fields[i], "its rim splits were removed")?;
     }
     let sources: Vec<Vec<u32>> = meshes.iter().map(|m| m.face_ids.clone()).collect();
-    let (interfaces, warnings) = tag_regions(&region_ids, &mut meshes, solids)?;
+    let (interfaces, mut warnings) = tag_regions(&region_ids, &mut meshes, solids)?;
+    warnings.extend(overlap_warnings);
     let mut caps = Vec::with_capacity(meshes.len());
     for (i, m) in meshes.iter_mut().enumerate() {
         let before = measure(m, &tag_is_cap);

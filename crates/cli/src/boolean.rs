@@ -1,8 +1,11 @@
 //! `aneumesh boolean` and `aneumesh cut`: mesh booleans of STL solids through the `csg` crate.
 //!
-//! Inputs are read whole, validated by the boolean (a defect names the file), and the result is
-//! written through an `OutputSet`, so a failed run writes nothing. Pieces of A carry face id 1,
-//! pieces of B 2, a cut's cap 3; the ASCII STL has one solid per id ("a", "b", "cap").
+//! Inputs are read whole, validated by the boolean (a defect, a self-intersection included,
+//! names the input and its file), and the result is written through an `OutputSet`, so a failed
+//! run writes nothing: the output's and the report's folders are checked before anything is
+//! computed. Pieces of A carry face id 1, pieces of B 2, a cut's cap 3; the ASCII STL has one
+//! solid per id ("a", "b", "cap"), and an empty result is the empty solid `solid empty_no_facets`
+//! (binary: a header and a count of 0), both of which the STL reader reads back as empty.
 
 use crate::args::{Command, CsgOutArgs};
 use aneumesh::Error as Failure;
@@ -53,14 +56,28 @@ fn vec3(name: &str, text: &str) -> Result<DVec3, Failure> {
     Ok(DVec3::from_array(v))
 }
 
-/// Maps a boolean's error to the exit code convention; `files` names the inputs A, B.
-fn failure(e: CsgError, files: &[&Path]) -> Failure {
-    match e {
-        CsgError::Invalid { input, problem } => {
-            let file = if input == "B" { files.get(1) } else { files.first() };
-            Failure::Input(format!("{}: {problem}", file.map(|f| f.display().to_string()).unwrap_or_default()))
+/// Maps a boolean's error to the exit code convention; `inputs` names the inputs A and B
+/// (argument and file; a cut has only A, its B being the plane's own prism).
+fn failure(e: CsgError, inputs: &[(&str, &Path)]) -> Failure {
+    let name = |input: &str| {
+        let k = if input == "B" { 1 } else { 0 };
+        match inputs.get(k) {
+            Some((arg, file)) => format!("{} ({arg})", file.display()),
+            None => format!("input {input}"),
         }
-        CsgError::BadPlane(m) => Failure::Input(format!("cut plane: {m}")),
+    };
+    match e {
+        CsgError::Invalid { input, problem } => Failure::Input(format!("{}: {problem}", name(input))),
+        CsgError::SelfIntersecting { input, triangles: (i, j) } => Failure::Input(format!(
+            "{}: the surface intersects itself: its triangles {i} and {j} cross (0-based, in file order); {}",
+            name(input),
+            csg::SELF_INTERSECTING_FIX
+        )),
+        CsgError::BadPlane(m) => Failure::Input(format!("cut plane (--origin, --normal): {m}")),
+        CsgError::Robustness { input, defects } if input.len() == 1 => Failure::Geometry(format!(
+            "{defects} triangles of {} could not be retriangulated consistently after rounding intersection points; perturb an input slightly and report the case",
+            name(input)
+        )),
         e @ CsgError::Robustness { .. } => Failure::Geometry(e.to_string()),
     }
 }
@@ -91,7 +108,7 @@ fn compute(cmd: &Command, t0: Instant) -> Result<Computed, Failure> {
             let (ma, mb) = (read(&a.a, FACE_A)?, read(&a.b, FACE_B)?);
             let t_read = t0.elapsed().as_secs_f64();
             let t = Instant::now();
-            let result = csg::boolean(&ma, &mb, a.op).map_err(|e| failure(e, &[&a.a, &a.b]))?;
+            let result = csg::boolean(&ma, &mb, a.op).map_err(|e| failure(e, &[("A", &a.a), ("B", &a.b)]))?;
             let t_op = t.elapsed().as_secs_f64();
             let inputs = vec![summary(&a.a, &ma), summary(&a.b, &mb)];
             Ok(Computed { result, inputs, op_name: a.op.name(), t_read, t_op })
@@ -105,7 +122,7 @@ fn compute(cmd: &Command, t0: Instant) -> Result<Computed, Failure> {
             let m = read(&a.input, FACE_A)?;
             let t_read = t0.elapsed().as_secs_f64();
             let t = Instant::now();
-            let result = csg::cut(&m, origin, normal, FACE_CAP).map_err(|e| failure(e, &[&a.input]))?;
+            let result = csg::cut(&m, origin, normal, FACE_CAP).map_err(|e| failure(e, &[("INPUT", &a.input)]))?;
             let t_op = t.elapsed().as_secs_f64();
             Ok(Computed { result, inputs: vec![summary(&a.input, &m)], op_name: "cut", t_read, t_op })
         }
@@ -113,8 +130,74 @@ fn compute(cmd: &Command, t0: Instant) -> Result<Computed, Failure> {
     }
 }
 
+/// The empty solid in ASCII STL. The name holds "facet" because the STL reader tells ASCII
+/// from binary by `solid` at the start and "facet" in the text; it reads this back as empty.
+const EMPTY_ASCII_STL: &str = "solid empty_no_facets\nendsolid empty_no_facets\n";
+
+/// Where the files go: the output's folder and name, and the report's when there is one (in
+/// the same commit when it shares the output's folder). Checked before any work, so that a bad
+/// path fails before the boolean and leaves nothing written.
+struct Targets {
+    dir: PathBuf,
+    name: String,
+    report: Option<(PathBuf, String)>,
+}
+
+fn targets(o: &CsgOutArgs) -> Result<Targets, Failure> {
+    let (dir, name) = split(&o.out, "out")?;
+    let report = o.report.as_deref().map(|r| split(r, "report")).transpose()?;
+    if let Some((rdir, rname)) = &report {
+        if *rname == name && same_dir(rdir, &dir) {
+            return Err(Failure::Input(format!(
+                "report = {}: the report would overwrite the output {}; give it another path",
+                o.report.as_deref().unwrap_or(Path::new("")).display(),
+                o.out.display()
+            )));
+        }
+    }
+    writable(&dir, "out", &o.out)?;
+    if let Some((rdir, _)) = &report {
+        writable(rdir, "report", o.report.as_deref().unwrap_or(Path::new("")))?;
+    }
+    Ok(Targets { dir, name, report })
+}
+
+fn same_dir(a: &Path, b: &Path) -> bool {
+    a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+}
+
+/// Checks that a file can be written in `dir`: its nearest existing ancestor (the commit
+/// creates the missing folders below it) must be a folder a file can be created in, which an
+/// empty probe file, removed at once, shows. Names the argument `arg` and its value `path`.
+fn writable(dir: &Path, arg: &str, path: &Path) -> Result<(), Failure> {
+    let fail = |why: String| Failure::Io(format!("{arg} = {}: cannot write there: {why}", path.display()));
+    let mut existing = dir;
+    while !existing.exists() {
+        match existing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => existing = p,
+            _ => {
+                existing = Path::new(".");
+                break;
+            }
+        }
+    }
+    if !existing.is_dir() {
+        return Err(fail(format!("{} is not a folder", existing.display())));
+    }
+    let probe = existing.join(format!(".aneumesh-probe-{}", std::process::id()));
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(()),
+        Err(e) => Err(fail(format!("{}: {e}", existing.display()))),
+    }
+}
+
 fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
     let t0 = Instant::now();
+    let Targets { dir, name, report: report_target } = targets(o)?;
     let Computed { result, inputs, op_name, t_read, t_op } = compute(cmd, t0)?;
     let mesh = &result.mesh;
     let gids: Vec<u32> = (1..=mesh.positions.len() as u32).collect();
@@ -122,12 +205,13 @@ fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
     surface.validate().map_err(|e| Failure::Geometry(format!("result cannot be written: {e:?}")))?;
     let bytes = if o.binary {
         aneumesh_io::stl_binary(&surface)
+    } else if mesh.triangles.is_empty() {
+        Ok(EMPTY_ASCII_STL.as_bytes().to_vec())
     } else {
         aneumesh_io::stl_ascii(&surface, true).map(String::into_bytes)
     }
     .map_err(|e| Failure::Geometry(format!("result cannot be written: {e}")))?;
     let t_write = t0.elapsed().as_secs_f64();
-    let (dir, name) = split(&o.out)?;
     let mut files = OutputSet::new();
     files.add(&name, bytes);
     let report = json!({
@@ -147,11 +231,11 @@ fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
     });
     let text = serde_json::to_string_pretty(&report).unwrap_or_default() + "\n";
     // The report goes in the same commit when it shares the output's folder, so both appear
-    // together or neither does; elsewhere it is committed right after the mesh.
+    // together or neither does; elsewhere it is committed right after the mesh (its folder was
+    // checked before the boolean).
     let mut later = None;
-    if let Some(r) = &o.report {
-        let (rdir, rname) = split(r)?;
-        if rdir == dir && rname != name {
+    if let Some((rdir, rname)) = report_target {
+        if same_dir(&rdir, &dir) {
             files.add(&rname, text.into_bytes());
         } else {
             let mut s = OutputSet::new();
@@ -159,9 +243,9 @@ fn run_in_pool(cmd: &Command, o: &CsgOutArgs) -> Result<(), Failure> {
             later = Some((rdir, s));
         }
     }
-    files.commit(&dir).map_err(|e| Failure::Geometry(format!("writing {}: {e}", o.out.display())))?;
+    files.commit(&dir).map_err(|e| Failure::Io(format!("writing {}: {e}", o.out.display())))?;
     if let Some((rdir, s)) = later {
-        s.commit(&rdir).map_err(|e| Failure::Geometry(format!("writing {}: {e}", rdir.display())))?;
+        s.commit(&rdir).map_err(|e| Failure::Io(format!("writing {}: {e}", rdir.display())))?;
     }
     if o.verbose {
         eprintln!(
@@ -178,13 +262,13 @@ fn summary(path: &Path, m: &TriMesh) -> serde_json::Value {
     json!({ "path": path.display().to_string(), "triangles": m.triangles.len(), "volume": m.signed_volume() })
 }
 
-/// The folder and file name of an output path.
-fn split(path: &Path) -> Result<(PathBuf, String), Failure> {
+/// The folder and file name of an output path, the value of the argument `arg`.
+fn split(path: &Path, arg: &str) -> Result<(PathBuf, String), Failure> {
     let name = path
         .file_name()
         .and_then(|n| n.to_str())
         .filter(|n| !n.is_empty() && *n != "." && *n != "..")
-        .ok_or_else(|| Failure::Input(format!("out = {}: give a file name", path.display())))?
+        .ok_or_else(|| Failure::Input(format!("{arg} = {}: give a file name", path.display())))?
         .to_string();
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).map(Path::to_path_buf).unwrap_or_else(|| ".".into());
     Ok((dir, name))

@@ -644,6 +644,12 @@ pub fn run(a: &Prepared, b: &Prepared, op: Op) -> Result<Boolean, CsgError> {
     if merge_close_points(&mut pool, &all, scale) {
         (wa, wb) = rayon::join(|| make_works(a, &pool, &pairs, true), || make_works(b, &pool, &pairs, false));
     }
+    // A constructed point may round to a coordinate below what the 2D triangulation accepts
+    // (spade: 1.8e-43) only for inputs near that range: refused, not a panic.
+    let tiny = pool.pos.iter().filter(|p| p.to_array().iter().any(|&x| x != 0.0 && x.abs() < 1e-42)).count();
+    if tiny > 0 {
+        return Err(CsgError::Robustness { input: "the result", defects: tiny as u32 });
+    }
     let mut cuts: Vec<(u32, u32)> = pairs
         .iter()
         .flat_map(|r| r.seg_a.iter().chain(&r.seg_b))

@@ -62,6 +62,7 @@ pub mod cleanup;
 mod engine;
 pub mod expr;
 mod narrow;
+pub mod nary;
 mod predicates;
 mod prepare;
 mod retri;
@@ -128,10 +129,19 @@ pub enum CsgError {
     ///
     /// How to fix: perturb one input slightly (a rotation by 1e-9 rad) and report the case.
     Robustness { input: &'static str, defects: u32 },
-    /// A cut plane with a zero or non-finite normal or origin.
+    /// A cut plane with a zero or non-finite normal or origin, or one whose enclosing prism
+    /// around the input cannot be built (coordinates too large to carry).
     ///
     /// How to fix: give a finite origin and a non-zero normal.
     BadPlane(String),
+    /// An input intersects itself: its triangles `triangles.0` and `triangles.1` cross or touch
+    /// other than along what they share (decided by
+    /// `aneumesh_core::intersect::find_self_intersections`, exact predicates). Such a surface
+    /// bounds some points twice, and no boolean of it is a solid's boundary.
+    ///
+    /// How to fix: the input is two or more overlapping solids in one file (union them first,
+    /// one boolean each), or a surface that folds through itself (rebuild it).
+    SelfIntersecting { input: &'static str, triangles: (u32, u32) },
 }
 
 impl fmt::Display for CsgError {
@@ -140,25 +150,100 @@ impl fmt::Display for CsgError {
             CsgError::Invalid { input, problem } => write!(f, "input {input} is not a closed solid: {problem}"),
             CsgError::Robustness { input, defects } => write!(
                 f,
-                "{defects} triangles of input {input} could not be retriangulated consistently after rounding \
-                 intersection points; perturb an input slightly and report the case"
+                "{defects} triangles of {} could not be retriangulated consistently after rounding \
+                 intersection points; perturb an input slightly and report the case",
+                if input.len() == 1 { format!("input {input}") } else { input.to_string() }
             ),
             CsgError::BadPlane(m) => write!(f, "bad cut plane: {m}"),
+            CsgError::SelfIntersecting { input, triangles: (i, j) } => {
+                write!(f, "input {input} intersects itself: its triangles {i} and {j} cross; {SELF_INTERSECTING_FIX}")
+            }
         }
     }
 }
 
 impl std::error::Error for CsgError {}
 
+/// How to fix a self-intersecting input, for messages.
+pub const SELF_INTERSECTING_FIX: &str = "a boolean needs each input to be the boundary of one solid: \
+     an STL holding overlapping solids must be unioned one pair at a time first, and a surface \
+     that folds through itself must be rebuilt";
+
 /// The boolean `op` of the solids bounded by `a` and `b` (see [`Boolean`] for what the result
-/// guarantees). Inputs must be closed, manifold, outward oriented and free of self-intersections
-/// (the last is not checked: it costs more than the boolean; run
-/// `aneumesh_core::intersect::find_self_intersections` on untrusted inputs). An empty mesh is
-/// accepted as the empty solid.
+/// guarantees). Inputs must be closed, manifold, outward oriented and free of
+/// self-intersections; all of it is checked. Self-intersections are searched with
+/// `aneumesh_core::intersect::find_self_intersections` (exact predicates) among the triangles
+/// that can reach the result: all of an input for the union, only those whose box meets the
+/// other input's box where the op drops what lies outside the other solid (A for the
+/// intersection, B for the intersection and the difference); a crossing among the others
+/// leaves the result as it would be without it. A self-intersection is
+/// [`CsgError::SelfIntersecting`]. An empty mesh is accepted as the empty solid.
 pub fn boolean(a: &TriMesh, b: &TriMesh, op: Op) -> Result<Boolean, CsgError> {
     let (pa, pb) = rayon::join(|| prepare::prepare(a, "A"), || prepare::prepare(b, "B"));
     let (pa, pb) = (pa?, pb?);
+    // The other solid's box, widened well past the snap band (within it a triangle may count
+    // as lying on the other surface): nothing outside it can be kept where the op drops what
+    // lies outside the other solid.
+    let scale = [a, b]
+        .iter()
+        .filter_map(|m| m.bounds())
+        .map(|(lo, hi)| lo.abs().max(hi.abs()).max_element())
+        .fold(f64::MIN_POSITIVE, f64::max);
+    let margin = DVec3::splat(4.0 * merge_distance() * scale);
+    let check = |m: &TriMesh, which: &'static str, other: &TriMesh, restrict: bool| {
+        if !restrict {
+            return check_self(m, which, None);
+        }
+        match other.bounds() {
+            Some((lo, hi)) => check_self(m, which, Some((lo - margin, hi + margin))),
+            None => Ok(()),
+        }
+    };
+    let (ra, rb) = rayon::join(
+        || check(a, "A", b, matches!(op, Op::Intersection)),
+        || check(b, "B", a, matches!(op, Op::Intersection | Op::Difference)),
+    );
+    ra?;
+    rb?;
     engine::run(&pa, &pb, op)
+}
+
+/// [`boolean`] without the search for self-intersections, for inputs known to have none: the
+/// results of booleans (which guarantee it) and solids checked once with
+/// [`self_intersection`]. Everything else is validated as by [`boolean`]; an input that does
+/// intersect itself gives a result that is not a solid's boundary.
+pub fn boolean_trusted(a: &TriMesh, b: &TriMesh, op: Op) -> Result<Boolean, CsgError> {
+    let (pa, pb) = rayon::join(|| prepare::prepare(a, "A"), || prepare::prepare(b, "B"));
+    let (pa, pb) = (pa?, pb?);
+    engine::run(&pa, &pb, op)
+}
+
+/// The first pair (in `find_self_intersections`' order) of triangles of `mesh` that intersect
+/// each other, among those whose box meets `within` (all when `None`); `None` when there is
+/// none. `mesh`'s triangles must refer to existing vertices.
+pub fn self_intersection(mesh: &TriMesh, within: Option<(DVec3, DVec3)>) -> Option<(u32, u32)> {
+    let Some((lo, hi)) = within else {
+        return aneumesh_core::intersect::find_self_intersections(mesh, 1).first().copied();
+    };
+    let mut sub = TriMesh { positions: mesh.positions.clone(), ..TriMesh::new() };
+    let mut index = Vec::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let p = tri.map(|v| mesh.positions[v as usize]);
+        let (tlo, thi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+        if tlo.cmple(hi).all() && thi.cmpge(lo).all() {
+            sub.push_triangle(*tri, 0);
+            index.push(t as u32);
+        }
+    }
+    let (i, j) = *aneumesh_core::intersect::find_self_intersections(&sub, 1).first()?;
+    Some((index[i as usize], index[j as usize]))
+}
+
+fn check_self(mesh: &TriMesh, which: &'static str, within: Option<(DVec3, DVec3)>) -> Result<(), CsgError> {
+    match self_intersection(mesh, within) {
+        Some(triangles) => Err(CsgError::SelfIntersecting { input: which, triangles }),
+        None => Ok(()),
+    }
 }
 
 /// Cuts `a` by the plane through `origin` with normal `normal`, keeping the part on the side
@@ -187,6 +272,12 @@ pub fn cut(a: &TriMesh, origin: DVec3, normal: DVec3, cap_face_id: u32) -> Resul
         origin + big * (ang.cos() * u + ang.sin() * v)
     };
     let top = [corner(0), corner(1), corner(2)];
+    if top.iter().any(|p| p.abs().max_element() > 1e3 * prepare::MAX_COORD) {
+        return Err(CsgError::BadPlane(format!(
+            "the input (box {lo:?} to {hi:?}) is too large or too far from the origin {origin:?} to cut: coordinates reach past {:e} mm",
+            prepare::MAX_COORD
+        )));
+    }
     let bottom = top.map(|p| p - 2.0 * r * n);
     let mut prism = TriMesh::new();
     prism.positions.extend_from_slice(&top);
@@ -199,7 +290,15 @@ pub fn cut(a: &TriMesh, origin: DVec3, normal: DVec3, cap_face_id: u32) -> Resul
         prism.push_triangle([k, 3 + k, 3 + m], cap_face_id);
         prism.push_triangle([k, 3 + m, m], cap_face_id);
     }
-    let mut out = boolean(a, &prism, Op::Intersection)?;
+    // The prism is this function's own: a defect of it (coordinates too large to build it) is
+    // the plane's, and its pieces are the cap.
+    let mut out = boolean(a, &prism, Op::Intersection).map_err(|e| match e {
+        CsgError::Invalid { input: "B", problem } => CsgError::BadPlane(format!(
+            "the prism that carries the cap cannot be built around the input ({problem}); the input's coordinates or its distance from the origin are too large"
+        )),
+        CsgError::Robustness { input: "B", defects } => CsgError::Robustness { input: "the cut's cap", defects },
+        e => e,
+    })?;
     // Only the top face can reach a's pieces: the rest of the prism is outside a's box.
     for (s, f) in out.provenance.iter().zip(out.mesh.face_ids.iter_mut()) {
         if s.input == 1 {

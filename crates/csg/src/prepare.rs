@@ -100,6 +100,11 @@ pub struct Prepared<'a> {
     pub boxes: Vec<Aabb>,
 }
 
+/// The smallest non-zero coordinate magnitude an input may have.
+pub const MIN_COORD: f64 = 1e-40;
+/// The largest coordinate magnitude an input may have.
+pub const MAX_COORD: f64 = 1e30;
+
 /// Validates `mesh` (named `which` in messages) and builds its topology.
 pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a>, CsgError> {
     if mesh.face_ids.len() != mesh.triangles.len() {
@@ -118,6 +123,22 @@ pub fn prepare<'a>(mesh: &'a TriMesh, which: &'static str) -> Result<Prepared<'a
             problem: format!(
                 "vertex {i} has a non-finite coordinate {:?}; remove NaN or infinite values upstream",
                 mesh.positions[i]
+            ),
+        });
+    }
+    // The retriangulation's 2D coordinates are the input's (spade accepts magnitudes from
+    // 1.8e-43 to 3.4e38, and 0); a cut's prism is a few times the input's size.
+    if let Some((i, x)) = mesh
+        .positions
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| p.to_array().map(|x| (i, x)))
+        .find(|&(_, x)| x != 0.0 && !(MIN_COORD..=MAX_COORD).contains(&x.abs()))
+    {
+        return Err(CsgError::Invalid {
+            input: which,
+            problem: format!(
+                "vertex {i} has the coordinate {x:e}, outside the range booleans compute in (0, or magnitudes from {MIN_COORD:e} to {MAX_COORD:e} mm); rescale the input"
             ),
         });
     }
