@@ -56,13 +56,22 @@ fn a_crossing_outside_what_the_op_keeps_is_accepted() {
 }
 
 #[test]
-fn disjoint_union_is_the_pairwise_boolean_bit_for_bit() {
+fn disjoint_union_is_the_pairwise_boolean_up_to_vertex_numbering() {
     let a = sphere(DVec3::ZERO, 1.0, 12, 6, 1);
     let b = sphere(DVec3::new(5.0, 0.0, 0.0), 1.0, 12, 6, 2);
     let c = sphere(DVec3::new(10.0, 0.0, 0.0), 1.0, 12, 6, 3);
     let pairwise = boolean(&boolean(&a, &b, Op::Union).unwrap().mesh, &c, Op::Union).unwrap().mesh;
     let all = union_all(vec![a.clone(), b.clone(), c.clone()]).unwrap();
-    assert_eq!(all, pairwise);
+    // The same triangles (by corner coordinates) with the same face ids; only the vertex
+    // numbering may differ (the boolean renumbers vertices in order of first use).
+    let corners = |m: &TriMesh| {
+        let mut v: Vec<_> = (0..m.triangles.len())
+            .map(|t| (m.triangles[t].map(|i| m.positions[i as usize].to_array().map(f64::to_bits)), m.face_ids[t]))
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(corners(&all), corners(&pairwise));
 }
 
 #[test]
@@ -80,7 +89,7 @@ fn many_term_unions_and_intersections_match_the_chain() {
     assert!(aneumesh_core::intersect::find_self_intersections(&all, 1).is_empty());
     assert!((all.signed_volume() - chain.signed_volume()).abs() < 1e-9 * chain.signed_volume());
     // Intersections: three spheres that all meet, and a set whose boxes do not.
-    let three: Vec<TriMesh> = solids[..3].iter().map(|s| s.clone()).collect();
+    let three: Vec<TriMesh> = solids[..3].to_vec();
     let i3 = intersect_all(three.clone()).unwrap();
     let pair = boolean(&boolean(&three[0], &three[1], Op::Intersection).unwrap().mesh, &three[2], Op::Intersection);
     assert_eq!(i3, pair.unwrap().mesh);
