@@ -9,7 +9,8 @@
 //! 2. Loft each solid (the sweep's one-region stack) on a shared segment count, and give each of
 //!    its triangles a face id that is its index among all solids' triangles. The booleans carry
 //!    face ids through, so every output triangle names the input triangle it is a piece of,
-//!    however many booleans it went through.
+//!    however many booleans it went through. Each lofted solid is searched once for
+//!    self-intersections (refused, naming it), so the booleans after can trust their inputs.
 //! 3. Make touching regions conform (`conforming_expressions`): a boolean cuts both of its
 //!    operands along their intersection curves (and, where end caps are coplanar, along each
 //!    other's cap edges), so the lumen solid's surface inside `outer - lumen` is not the lumen
@@ -17,7 +18,8 @@
 //!    therefore evaluated through the same boolean (`lumen` as `outer & lumen`), and kept so
 //!    only if that leaves its volume unchanged.
 //! 4. Evaluate the regions (each distinct subexpression once), refuse empty ones, check each
-//!    result closed and oriented.
+//!    result closed and oriented, and refuse two regions that overlap (their intersection has
+//!    volume), naming both.
 //! 5. Remove the vertices the booleans added on straight rims (`remove_rim_splits`): where caps
 //!    are coplanar, a boolean splits the lumen's rim wherever the other solid's cap edges cross
 //!    it, and the cap cannot be well shaped while its boundary keeps those splits.
