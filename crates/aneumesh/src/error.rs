@@ -48,9 +48,9 @@ impl std::error::Error for Error {}
 impl From<sweep::SweepError> for Error {
     fn from(e: sweep::SweepError) -> Self {
         if e.is_input() {
-            Error::Input(e.to_string())
+            Error::Input(short_numbers(&e.to_string()))
         } else {
-            Error::Geometry(e.to_string())
+            Error::Geometry(short_numbers(&e.to_string()))
         }
     }
 }
@@ -58,11 +58,81 @@ impl From<sweep::SweepError> for Error {
 impl From<tetmesh::MeshError> for Error {
     fn from(e: tetmesh::MeshError) -> Self {
         if e.is_input() {
-            Error::Input(e.to_string())
+            Error::Input(short_numbers(&e.to_string()))
         } else {
-            Error::Geometry(e.to_string())
+            Error::Geometry(short_numbers(&e.to_string()))
         }
     }
+}
+
+/// `msg` with every long decimal number shortened for reading: numbers are formatted with
+/// Rust's shortest round trip (`{}`), which spells 1e300 with 301 digits and 240 - 1e-14 as
+/// 239.99999999999997. A number of more than 12 characters is rewritten with at most 6
+/// significant digits after the point (`{:.6}`, trailing zeros dropped) or, when it is huge
+/// or tiny, in exponent form (`1e300`). Shorter numbers, and digits inside words or names
+/// (`case_12`, `a5`), are kept as they are.
+pub fn short_numbers(msg: &str) -> String {
+    let b = msg.as_bytes();
+    let mut out = String::with_capacity(msg.len());
+    let mut i = 0;
+    while i < b.len() {
+        let starts = b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_' || b[i - 1] == b'.'));
+        if !starts {
+            let ch = msg[i..].chars().next().unwrap_or(' ');
+            out.push(ch);
+            i += ch.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        while j < b.len() && b[j].is_ascii_digit() {
+            j += 1;
+        }
+        if j + 1 < b.len() && b[j] == b'.' && b[j + 1].is_ascii_digit() {
+            j += 1;
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+        }
+        if j < b.len() && (b[j] == b'e' || b[j] == b'E') {
+            let mut k = j + 1;
+            if k < b.len() && (b[k] == b'-' || b[k] == b'+') {
+                k += 1;
+            }
+            if k < b.len() && b[k].is_ascii_digit() {
+                while k < b.len() && b[k].is_ascii_digit() {
+                    k += 1;
+                }
+                j = k;
+            }
+        }
+        let token = &msg[i..j];
+        let glued = j < b.len() && (b[j].is_ascii_alphabetic() || b[j] == b'_');
+        match token.parse::<f64>() {
+            Ok(v) if token.len() > 12 && !glued => out.push_str(&short(v)),
+            _ => out.push_str(token),
+        }
+        i = j;
+    }
+    out
+}
+
+/// One number in a short form (see [`short_numbers`]).
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    if !(1e-4..1e9).contains(&a) {
+        let e = format!("{v:.5e}");
+        // 1.00000e300 -> 1e300, 2.50000e-7 -> 2.5e-7
+        return match e.split_once('e') {
+            Some((m, x)) => format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.')),
+            None => e,
+        };
+    }
+    let f = format!("{v:.6}");
+    f.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// A writer refused the pipeline's own mesh: a bug, reported as a geometry that cannot be

@@ -8,14 +8,66 @@ use serde::Deserialize;
 use serde_json::Value;
 use std::path::Path;
 
-/// The text of the file `path`, the value of field `what`.
+/// The largest input file read (1 GiB): more is refused rather than read until memory runs out
+/// (`/dev/zero` named as a centerline, a wrong file).
+pub const MAX_INPUT_BYTES: u64 = 1 << 30;
+
+/// The text of the file `path`, the value of field `what`. A UTF-8 byte order mark at its start
+/// is dropped (editors on Windows write one).
 pub fn read_text(path: &Path, what: &str) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::Input(format!("{what} = {}: cannot be read: {e}", path.display())))
+    let bytes = read_bytes(path, what)?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        Error::Input(format!(
+            "{what} = {}: cannot be read: not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
 }
 
-/// The bytes of the file `path`; `what` names it in messages.
+/// The bytes of the file `path`; `what` names it in messages. Directories and devices are
+/// refused, and so is a file (or pipe) of more than [`MAX_INPUT_BYTES`].
 pub fn read_bytes(path: &Path, what: &str) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| Error::Input(format!("{what} = {}: cannot be read: {e}", path.display())))
+    use std::io::Read;
+    let fail = |why: String| Error::Input(format!("{what} = {}: cannot be read: {why}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| fail(e.to_string()))?;
+    let kind = meta.file_type();
+    if kind.is_dir() {
+        return Err(fail("is a directory; give a file".into()));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_char_device() || kind.is_block_device() || kind.is_socket() {
+            return Err(fail("is a device, not a file; give a regular file (or a pipe)".into()));
+        }
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(fail(format!("is {} bytes, more than the limit of {MAX_INPUT_BYTES} (1 GiB)", meta.len())));
+    }
+    let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(e.to_string()))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(fail(format!("holds more than the limit of {MAX_INPUT_BYTES} bytes (1 GiB)")));
+    }
+    Ok(bytes)
+}
+
+/// `text` if it is a JSON object (after white space); AneuPy's parameter files are objects of
+/// named parameters, and a positional array would silently depend on the order of fields.
+pub fn json_object<'a>(text: &'a str, what: &str, label: &str) -> Result<&'a str> {
+    match text.trim_start().chars().next() {
+        Some('{') => Ok(text),
+        Some('[') => Err(Error::Input(format!(
+            "{what} = {label}: is a JSON array; give an object of named parameters, e.g. {{\"radius_dilated\": 15}} (positional arrays are not accepted)"
+        ))),
+        _ => Ok(text),
+    }
 }
 
 /// Centerline points (`x, y, z` per line, mm) from the file `path`.
@@ -52,7 +104,8 @@ pub(crate) fn model_from_json(mode: &str, mut f: Fields) -> Result<ModelRequest>
             if let Some(c) = config {
                 let path =
                     c.as_str().ok_or_else(|| Error::Input(format!("config = {c}: give the path of AneuPy's JSON")))?;
-                m.fill_from_aneupy_json(&read_text(Path::new(path), "config")?, path)?;
+                let text = read_text(Path::new(path), "config")?;
+                m.fill_from_aneupy_json(json_object(&text, "config", path)?, path)?;
             }
             Ok(ModelRequest::Idealized(m))
         }
@@ -188,7 +241,7 @@ fn patient_from_json(mut f: Fields) -> Result<Patient> {
 /// radius values, number of polylines in the file).
 pub fn read_vmtk(path: &Path, radius_array: &str, line: usize) -> Result<(Vec<[f64; 3]>, Vec<f64>, usize)> {
     let what = format!("centerlines = {}", path.display());
-    let bytes = std::fs::read(path).map_err(|e| Error::Input(format!("{what}: cannot be read: {e}")))?;
+    let bytes = read_bytes(path, "centerlines")?;
     let data = aneumesh_io::read_vtp(&bytes).map_err(|e| Error::Input(format!("{what}: {e}")))?;
     let lines = data.lines.len();
     let ids = data

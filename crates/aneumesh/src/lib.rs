@@ -49,9 +49,9 @@ mod solids;
 pub use aneumesh_core::{TriMesh, VolumeMesh};
 /// Section orientation of the patient mode.
 pub use centerline::FrameMode;
-pub use error::{Error, Result};
+pub use error::{short, short_numbers, Error, Result};
 pub use names::Named;
-pub use pipeline::{build, build_here, thread_pool, Build, RegionSurface};
+pub use pipeline::{build, build_here, thread_pool, Build, OutDir, RegionSurface, MAX_THREADS};
 pub use report::Report;
 pub use request::{
     Format, Idealized, ModelRequest, Options, Patient, PatientSources, Request, Sections, SimVascular, SvSection,

@@ -77,22 +77,57 @@ impl Build {
         self.out.add(name, bytes);
     }
 
-    /// Writes every file into `dir` (created if missing), all or nothing: see
-    /// `aneumesh_io::OutputSet::commit`. The files' bytes are written from where they are, not
-    /// copied first (the Python package's `Model.write` keeps the build for later use).
+    /// Writes the run into `dir` as one whole: `dir` ends up holding exactly this run's files,
+    /// or (on any failure) what it held before. See [`OutDir`]: a `dir` that exists, is not
+    /// empty and is not an earlier run of aneumesh is refused as bad input. The files' bytes are
+    /// written from where they are, not copied first (the Python package's `Model.write` keeps
+    /// the build for later use).
     pub fn write(&self, dir: &Path) -> Result<()> {
-        commit(&self.out, dir)
+        self.write_to(OutDir::prepare(dir)?)
+    }
+
+    /// [`Build::write`] into a directory prepared before the build (so an unwritable or foreign
+    /// `--out` fails before the computation).
+    pub fn write_to(&self, dir: OutDir) -> Result<()> {
+        let shown = dir.0.target().display().to_string();
+        dir.0.commit(&self.out).map(|_| ()).map_err(|e| io_error(e, &shown))
     }
 
     /// [`Build::write`], returning the report.
     pub fn into_write(self, dir: &Path) -> Result<Report> {
-        commit(&self.out, dir)?;
+        self.write(dir)?;
+        Ok(self.report)
+    }
+
+    /// [`Build::write_to`], returning the report.
+    pub fn into_write_to(self, dir: OutDir) -> Result<Report> {
+        self.write_to(dir)?;
         Ok(self.report)
     }
 }
 
-fn commit(out: &OutputSet, dir: &Path) -> Result<()> {
-    out.commit(dir).map(|_| ()).map_err(|e| Error::Io(format!("writing {}: {e}", dir.display())))
+/// An output directory prepared for one whole run (`aneumesh_io::RunDir`): leftovers of
+/// killed runs beside it removed (and an old run restored if a kill left the folder missing),
+/// the folder checked (missing, empty, or an earlier run of aneumesh that holds only its own
+/// files), and a staging directory created beside it. Dropping it unused removes the staging
+/// directory.
+#[derive(Debug)]
+pub struct OutDir(aneumesh_io::RunDir);
+
+impl OutDir {
+    /// Prepares `dir`. A folder that is not aneumesh's is `Error::Input`; one that cannot be
+    /// created or written is `Error::Io`.
+    pub fn prepare(dir: &Path) -> Result<OutDir> {
+        aneumesh_io::RunDir::prepare(dir).map(OutDir).map_err(|e| io_error(e, &dir.display().to_string()))
+    }
+}
+
+fn io_error(e: std::io::Error, dir: &str) -> Error {
+    if aneumesh_io::is_not_a_run_dir(&e) {
+        Error::Input(format!("out = {e}"))
+    } else {
+        Error::Io(format!("writing {dir}: {e}"))
+    }
 }
 
 /// The most worker threads a request may ask for.
@@ -263,8 +298,62 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         out.add("preview.png", png);
         report.preview = Some("preview.png".into());
     }
+    report.warnings.extend(ignored_option_warnings(o, &formats, &report));
     out.add("report.json", report.to_json().into_bytes());
     Ok(Build { report, surfaces, volume, out })
+}
+
+/// Warnings for options that a run takes but that change nothing or not what they seem to: the
+/// CLI refuses the clear conflicts before (volume options without `--volume`, boundary-layer
+/// options without `--bl-first-height`); a library request (JSON, Python) gets them here, in
+/// `report.warnings`.
+fn ignored_option_warnings(o: &Options, formats: &[Format], report: &Report) -> Vec<String> {
+    let d = Options::default();
+    let mut w = Vec::new();
+    match o.volume {
+        None => {
+            let mut ignored = Vec::new();
+            if o.wall_layers != d.wall_layers {
+                ignored.push(format!("wall_layers = {}", o.wall_layers));
+            }
+            if let Some(n) = o.ilt_layers {
+                ignored.push(format!("ilt_layers = {n}"));
+            }
+            if let Some(h) = o.bl_first_height {
+                ignored.push(format!("bl_first_height = {}", crate::short(h)));
+            }
+            if !ignored.is_empty() {
+                w.push(format!("{} ignored: they set up the volume mesh, and no volume was asked for (volume: tet4, tet10 or hex8)", ignored.join(", ")));
+            }
+        }
+        Some(kind) => {
+            if o.bl_first_height.is_none() && (o.bl_count != d.bl_count || o.bl_growth != d.bl_growth) {
+                w.push(format!(
+                    "bl_count = {}, bl_growth = {} ignored: the boundary layer is made only with bl_first_height",
+                    o.bl_count,
+                    crate::short(o.bl_growth)
+                ));
+            }
+            if !formats.iter().any(|f| f.is_volume_only() || *f == Format::Vtk) {
+                let names: Vec<String> = formats.iter().map(|f| f.to_string()).collect();
+                w.push(format!(
+                    "volume = {}: formats = {} holds no volume format, so the volume mesh is built (report.json has its quality) but not written; add msh, msh22, vtu, inp or vtk to write it",
+                    crate::Named::name(kind),
+                    names.join(",")
+                ));
+            }
+        }
+    }
+    if o.ilt_cutoff > 0.0 {
+        if let Some(l) = report.layers.iter().flatten().find(|l| l.region == "ilt" && l.max_thickness <= o.ilt_cutoff) {
+            w.push(format!(
+                "ilt_cutoff = {} mm is not below the thrombus's largest thickness ({} mm): the thrombus is left out everywhere and the lumen meets the wall; give a smaller ilt_cutoff to keep it",
+                crate::short(o.ilt_cutoff),
+                crate::short(l.max_thickness)
+            ));
+        }
+    }
+    w
 }
 
 /// Encodes the volume mesh in each volume format of `formats` into `out` and returns the file

@@ -22,7 +22,12 @@ fn choice<T: Named + Send + Sync>() -> impl TypedValueParser<Value = T> {
 conforming, tagged surfaces, and optionally one conforming, tagged volume mesh of all of them, from AneuPy's \
 idealized parameters or shape descriptors, manual sections, or a patient's centerline and area profiles; \
 or a whole cohort of such models. All lengths are in millimetres, areas in mm^2.\n\nExit codes: 0 success, 2 bad usage or \
-input, 1 a geometry that cannot be built. On failure no output file is written."
+input (also a --out that exists, is not empty and is not an earlier run of aneumesh), 1 a geometry \
+that cannot be built, 3 an output that cannot be written (I/O). On failure no output file is written. \
+A cohort exits 1 when any case failed (2 when every failure is bad input), with a summary on stderr.\n\n\
+--out is one whole run: the run is written into a staging folder beside it and swapped into place, \
+so the folder holds exactly the old or the new run at every moment (files of an older model are gone); \
+leftovers of killed runs are removed by the next run into the same folder."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -90,6 +95,10 @@ pub struct MergeArgs {
     pub out: PathBuf,
     /// Shard manifests to merge (default: every manifest.shard-*.json in --out).
     pub manifests: Vec<PathBuf>,
+    /// Merge even when cases are missing (a shard not run yet, or case folders absent from
+    /// --out); without it both are refused (exit 2). The merged meta.missing lists missing cases.
+    #[arg(long)]
+    pub allow_missing: bool,
 }
 
 #[derive(Args, Debug)]
@@ -298,20 +307,20 @@ pub struct Common {
     /// nodes on the true surfaces) or hexahedra (wedges where the grid closes).
     #[arg(long, value_parser = choice::<Element>())]
     pub volume: Option<Element>,
-    /// Elements through the thickness of each wall layer.
-    #[arg(long, default_value_t = 2)]
+    /// Elements through the thickness of each wall layer (needs --volume; refused without it).
+    #[arg(long, default_value_t = 2, requires = "volume")]
     pub wall_layers: usize,
     /// Elements through the thrombus (default: one per edge length of its largest thickness, at least 2).
-    #[arg(long)]
+    #[arg(long, requires = "volume")]
     pub ilt_layers: Option<usize>,
     /// Lumen boundary layer: height of the first layer at the wall [mm] (enables the boundary layer).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, requires = "volume")]
     pub bl_first_height: Option<f64>,
     /// Lumen boundary layer: growth ratio of successive layers (at least 1).
-    #[arg(long, default_value_t = 1.2, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.2, allow_negative_numbers = true, requires = "bl_first_height")]
     pub bl_growth: f64,
     /// Lumen boundary layer: number of layers.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, requires = "bl_first_height")]
     pub bl_count: usize,
     /// Binary variants of the volume formats (msh, msh22, vtu, vtk).
     #[arg(long)]
@@ -448,7 +457,8 @@ fn idealized(a: &IdealizedArgs) -> Result<aneumesh::Idealized, Error> {
     };
     // Flags override the file, the file overrides AneuPy's defaults.
     if let Some(p) = &a.config {
-        m.fill_from_aneupy_json(&aneumesh::inputs::read_text(p, "config")?, &p.display().to_string())?;
+        let (text, label) = (aneumesh::inputs::read_text(p, "config")?, p.display().to_string());
+        m.fill_from_aneupy_json(aneumesh::inputs::json_object(&text, "config", &label)?, &label)?;
     }
     Ok(m)
 }

@@ -33,26 +33,47 @@ fn shell_line(argv: &[String]) -> String {
 struct Done {
     row: Row,
     preview: Option<Vec<u8>>,
+    /// Why the case failed, with its kind (for the cohort's exit code).
+    error: Option<Failure>,
+}
+
+/// Whether `dir` is a case folder of an earlier cohort run: a run of aneumesh with the
+/// `params.json` and `command.txt` a cohort adds to each case.
+fn is_case_folder(dir: &Path) -> bool {
+    ["report.json", "params.json", "command.txt"].iter().all(|f| dir.join(f).is_file())
+}
+
+/// Removes the folder of a case that an earlier run wrote, if it is that (never a folder
+/// aneumesh did not write). Best effort.
+fn remove_case_folder(dir: &Path) {
+    if is_case_folder(dir) {
+        let _ = aneumesh_io::remove_run(dir);
+    }
 }
 
 fn run_case(case: &CohortRequest, out: &Path) -> Done {
     let dir = out.join(&case.id);
-    let fail = |reason: String| Done {
-        row: Row {
-            id: case.id.clone(),
-            index: case.index,
-            status: "failed".into(),
-            reason,
-            params: case.params.clone(),
-            values: Vec::new(),
-            path: String::new(),
-        },
-        preview: None,
+    let fail = |e: Failure| {
+        // A case that fails leaves no folder, also on a rerun over an earlier success.
+        remove_case_folder(&dir);
+        Done {
+            row: Row {
+                id: case.id.clone(),
+                index: case.index,
+                status: "failed".into(),
+                reason: e.to_string(),
+                params: case.params.clone(),
+                values: Vec::new(),
+                path: String::new(),
+            },
+            preview: None,
+            error: Some(e),
+        }
     };
     // The cohort's pool runs the cases; each case runs on the worker that took it.
     let mut built = match aneumesh::build_here(&case.request) {
         Ok(b) => b,
-        Err(e) => return fail(e.to_string()),
+        Err(e) => return fail(e),
     };
     let mut params = serde_json::Map::new();
     for (k, v) in &case.params {
@@ -75,7 +96,7 @@ fn run_case(case: &CohortRequest, out: &Path) -> Done {
     let preview_png = built.files().into_iter().find(|(n, _)| n == "preview.png").map(|(_, b)| b.to_vec());
     let report = match built.into_write(&dir) {
         Ok(r) => r,
-        Err(e) => return fail(e.to_string()),
+        Err(e) => return fail(e),
     };
     Done {
         row: Row {
@@ -88,6 +109,7 @@ fn run_case(case: &CohortRequest, out: &Path) -> Done {
             path: case.id.clone(),
         },
         preview: preview_png,
+        error: None,
     }
 }
 
@@ -114,12 +136,16 @@ pub fn run(a: &CohortArgs) -> Result<(), Failure> {
         None => all.clone(),
     };
     let preview = a.preview || spec.outputs.preview;
+    let ids: std::collections::BTreeSet<&str> = selected.iter().map(|c| c.id.as_str()).collect();
+    // Bad thread counts are refused before the cohort folder is touched.
+    let pool = aneumesh::thread_pool(a.threads)?;
+    prepare_root(&a.out, shard.as_ref(), &ids)?;
     let requests = selected
         .iter()
         .map(|c| aneumesh::cohort::request(&loaded, c, preview))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.prefixed(&format!("spec = {}", spec_path.display())))?;
-    let done = run_all(&requests, a)?;
+    let done = run_all(&requests, a, &pool)?;
     let suffix = shard.as_ref().map(|s| format!(".shard-{}-of-{}", s.k, s.n)).unwrap_or_default();
     // What shards must agree on to be merged: the tool, the spec's content (not its path,
     // which differs between cluster nodes) and the cohort's size.
@@ -140,22 +166,95 @@ pub fn run(a: &CohortArgs) -> Result<(), Failure> {
         }
     }
     out.commit(&a.out).map_err(|e| Failure::Io(format!("writing {}: {e}", a.out.display())))?;
+    let failed: Vec<&Done> = done.iter().filter(|d| d.error.is_some()).collect();
     if a.verbose {
-        let failed = rows.iter().filter(|r| r.status != "ok").count();
         eprintln!(
-            "aneumesh cohort: {} cases, {} ok, {failed} failed, manifest in {}",
+            "aneumesh cohort: {} cases, {} ok, {} failed, manifest in {}",
             rows.len(),
-            rows.len() - failed,
+            rows.len() - failed.len(),
+            failed.len(),
             a.out.display()
         );
+    }
+    match failed.first().and_then(|d| d.error.as_ref().map(|e| (d, e))) {
+        None => Ok(()),
+        Some((first, e)) => {
+            let msg = format!(
+                "cohort: {} of {} cases failed (first: {}: {}); {}manifest{suffix}.json lists every reason",
+                failed.len(),
+                rows.len(),
+                first.row.id,
+                e.message(),
+                dir_prefix(&a.out)
+            );
+            let kinds = |f: fn(&Failure) -> bool| failed.iter().all(|d| d.error.as_ref().is_some_and(f));
+            Err(if kinds(|e| matches!(e, Failure::Input(_))) {
+                Failure::Input(msg)
+            } else if kinds(|e| matches!(e, Failure::Io(_))) {
+                Failure::Io(msg)
+            } else {
+                Failure::Geometry(msg)
+            })
+        }
+    }
+}
+
+/// `dir/` as shown before a file name in messages.
+fn dir_prefix(dir: &Path) -> String {
+    format!("{}/", dir.display())
+}
+
+/// Before any case runs: the cohort folder is created and must be writable (an unwritable
+/// `--out` fails at once, exit 3); leftovers of killed case writers in it are removed; and the
+/// case folders of an earlier run that this run will not write are removed, so the folder holds
+/// exactly this run's cases. Unsharded, that is every earlier case folder whose id is not a
+/// case of this run (and the earlier shards' manifests, which this run's manifest replaces);
+/// as shard K/N, only the cases listed in this shard's earlier manifest, so shards running
+/// into one folder at the same time never touch each other's cases. Only folders that are
+/// cases written by aneumesh are removed.
+fn prepare_root(
+    out: &Path,
+    shard: Option<&aneumesh_cohort::Shard>,
+    ids: &std::collections::BTreeSet<&str>,
+) -> Result<(), Failure> {
+    let io = |e: std::io::Error| Failure::Io(format!("out = {}: {e}", out.display()));
+    std::fs::create_dir_all(out).map_err(io)?;
+    let probe = out.join(format!(".aneumesh-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(io)?;
+    let _ = std::fs::remove_file(&probe);
+    aneumesh_io::clean_stale_in(out);
+    let plain = |p: &str| !p.is_empty() && p != "." && p != ".." && !p.contains(['/', '\\']);
+    match shard {
+        Some(s) => {
+            let old = out.join(format!("manifest.shard-{}-of-{}.json", s.k, s.n));
+            let Ok(text) = std::fs::read_to_string(&old) else { return Ok(()) };
+            let Ok((_, rows)) = aneumesh_cohort::parse_manifest_json(&text) else { return Ok(()) };
+            for r in rows {
+                if plain(&r.path) && !ids.contains(r.path.as_str()) {
+                    remove_case_folder(&out.join(&r.path));
+                }
+            }
+        }
+        None => {
+            let Ok(rd) = std::fs::read_dir(out) else { return Ok(()) };
+            for e in rd.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let stale_shard_file = ["manifest.shard-", "contact_sheet.shard-"].iter().any(|p| name.starts_with(p))
+                    && [".json", ".csv", ".png"].iter().any(|x| name.ends_with(x));
+                if stale_shard_file && e.file_type().is_ok_and(|t| t.is_file()) {
+                    let _ = std::fs::remove_file(e.path());
+                } else if e.file_type().is_ok_and(|t| t.is_dir()) && !ids.contains(name.as_str()) {
+                    remove_case_folder(&e.path());
+                }
+            }
+        }
     }
     Ok(())
 }
 
 /// Runs every case on a pool of the cohort's thread count, with a progress bar on a terminal
 /// (lines with `--verbose` otherwise).
-fn run_all(requests: &[CohortRequest], a: &CohortArgs) -> Result<Vec<Done>, Failure> {
-    let pool = aneumesh::thread_pool(a.threads)?;
+fn run_all(requests: &[CohortRequest], a: &CohortArgs, pool: &rayon::ThreadPool) -> Result<Vec<Done>, Failure> {
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(requests.len() as u64);
         if let Ok(style) =
@@ -229,10 +328,40 @@ fn merge(m: &MergeArgs) -> Result<(), Failure> {
             aneumesh_cohort::parse_manifest_json(&t).map_err(|e| Failure::Input(format!("{}: {e}", f.display())))?,
         );
     }
-    let (meta, rows) = aneumesh_cohort::merge(&parsed).map_err(|e| Failure::Input(e.to_string()))?;
+    let (meta, rows) = aneumesh_cohort::merge(&parsed).map_err(|e| Failure::Input(format!("cohort merge: {e}")))?;
+    if !m.allow_missing {
+        if let Some(Value::Array(missing)) = meta.get("missing") {
+            let shown: Vec<String> = missing.iter().take(10).map(|v| v.to_string()).collect();
+            let more = if missing.len() > 10 { format!(" and {} more", missing.len() - 10) } else { String::new() };
+            return Err(Failure::Input(format!(
+                "cohort merge: {} of {} cases are in none of the {} manifests merged (indices {}{more}); run the \
+                 missing shards first, or pass --allow-missing to merge what there is (meta.missing lists them)",
+                missing.len(),
+                meta.get("count").cloned().unwrap_or(Value::Null),
+                parsed.len(),
+                shown.join(", ")
+            )));
+        }
+        let absent: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.status == "ok" && !m.out.join(&r.path).join("report.json").is_file())
+            .map(|r| r.id.as_str())
+            .collect();
+        if !absent.is_empty() {
+            let shown: Vec<&str> = absent.iter().take(10).copied().collect();
+            let more = if absent.len() > 10 { format!(" and {} more", absent.len() - 10) } else { String::new() };
+            return Err(Failure::Input(format!(
+                "cohort merge: {} case(s) listed as ok have no folder with a report.json in {} ({}{more}); rerun their \
+                 shards, or pass --allow-missing to merge the manifests anyway",
+                absent.len(),
+                m.out.display(),
+                shown.join(", ")
+            )));
+        }
+    }
     let mut out = OutputSet::new();
     out.add("manifest.json", aneumesh_cohort::manifest_json(&rows, &meta).into_bytes());
     out.add("manifest.csv", aneumesh_cohort::manifest_csv(&rows).into_bytes());
-    out.commit(&m.out).map_err(|e| Failure::Geometry(format!("writing {}: {e}", m.out.display())))?;
+    out.commit(&m.out).map_err(|e| Failure::Io(format!("writing {}: {e}", m.out.display())))?;
     Ok(())
 }

@@ -1,7 +1,8 @@
 //! `aneumesh`: the command-line front end of the `aneumesh` library. It parses arguments, reads
 //! input files, calls the library, writes the files through its atomic writer, and maps errors
-//! to exit codes (2 bad input, 1 geometry that cannot be built or files that cannot be
-//! written). Nothing is written unless the whole run succeeded.
+//! to exit codes (2 bad input, 1 geometry that cannot be built, 3 files that cannot be read
+//! back or written: see [`exit_code`]). Nothing is written unless the whole run succeeded, and
+//! `--out` then holds exactly the new run.
 
 mod args;
 mod boolean;
@@ -14,15 +15,43 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    on_signals_remove_staging();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(match e {
-                Error::Input(_) => 2,
-                Error::Geometry(_) | Error::Io(_) => 1,
-            })
+            eprintln!("error: {}", aneumesh::short_numbers(e.message()));
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// The exit code of a failure: 2 bad usage or input, 1 a geometry that cannot be built, 3 an
+/// output (or a file of the tool's own) that cannot be written. Documented in `--help` and the
+/// README.
+pub(crate) fn exit_code(e: &Error) -> u8 {
+    match e {
+        Error::Input(_) => 2,
+        Error::Geometry(_) => 1,
+        Error::Io(_) => 3,
+    }
+}
+
+/// SIGINT, SIGTERM and SIGHUP remove the staging directories of the run in progress (waiting
+/// for a swap into `--out` to finish, so it holds the old or the new run), then exit with
+/// 128 + the signal's number, as the default action's shells report it. SIGKILL cannot be
+/// caught: its leftovers are removed by the next run into the same folder.
+fn on_signals_remove_staging() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+            std::thread::spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    aneumesh_io::abandon_staged();
+                    std::process::exit(128 + sig);
+                }
+            });
         }
     }
 }
@@ -34,8 +63,10 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Preview(a) => return preview(a),
         c => args::request(c)?,
     };
+    // Before the computation: a foreign or unwritable --out fails at once.
+    let out = aneumesh::OutDir::prepare(&common.out)?;
     let built = aneumesh::build(&request)?;
-    let report = built.into_write(&common.out)?;
+    let report = built.into_write_to(out)?;
     if common.verbose {
         summary::print(&report, &common.out);
     }

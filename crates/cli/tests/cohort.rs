@@ -108,7 +108,11 @@ fn impossible_cases_are_recorded_and_do_not_stop_the_rest() {
     );
     let out = d.join("out");
     let r = run(&["cohort", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // The other cases are built and the manifest is written, but the cohort is not a success:
+    // exit 2 (every failure is bad input) with a summary naming the first failure.
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("cases failed (first: case_") && stderr.contains("manifest.json"), "{stderr}");
     let m: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
     let cases = m["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 12);

@@ -386,7 +386,31 @@ pub fn merge(manifests: &[(Value, Vec<Row>)]) -> Result<(Value, Vec<Row>), SpecE
                         ),
                     ));
                 }
-                continue;
+                // The same case twice: one shard given twice, or shards of different N that
+                // overlap. Either way the shards are not one partition of the cohort.
+                let label = |k: usize| {
+                    let meta = &manifests[k].0;
+                    match meta.get("shard") {
+                        Some(Value::String(s)) => format!("manifest {} (shard {s})", k + 1),
+                        Some(Value::Object(o)) => format!(
+                            "manifest {} (shard {}/{})",
+                            k + 1,
+                            o.get("k").cloned().unwrap_or(Value::Null),
+                            o.get("n").cloned().unwrap_or(Value::Null)
+                        ),
+                        _ => format!("manifest {}", k + 1),
+                    }
+                };
+                return Err(SpecError::new(
+                    format!("case index {}", r.index),
+                    &r.id,
+                    format!(
+                        "is in both {} and {}: a shard given twice, or shards of different counts that \
+                         overlap; merge each shard of one --shard K/N split once",
+                        label(*m0),
+                        label(m)
+                    ),
+                ));
             }
             if let Some(i0) = by_id.get(r.id.as_str()) {
                 return Err(SpecError::new(

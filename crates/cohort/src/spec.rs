@@ -764,6 +764,13 @@ pub fn validate(spec: &Spec) -> Result<(), SpecError> {
         if n == 0 {
             return Err(SpecError::new("outputs.wall_layers", n, "must be at least 1"));
         }
+        if o.volume.is_none() {
+            return Err(SpecError::new(
+                "outputs.wall_layers",
+                n,
+                "sets up the volume mesh, and outputs.volume is not given: give a volume (tet4, tet10, hex8) or leave wall_layers out",
+            ));
+        }
     }
     Ok(())
 }

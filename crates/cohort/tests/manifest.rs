@@ -279,9 +279,17 @@ fn merges_compose_and_report_missing_cases() {
     assert_eq!(full["shards_merged"], json!(4));
     assert_eq!(full["shards"], json!(["1/4", "2/4", "4/4", "3/4"]));
     assert_eq!(rows, rows_of(&all));
-    // A shard given twice is harmless: identical rows merge.
-    let (_, rows) = merge(&[shard(1), shard(1), shard(2), shard(3), shard(4)]).unwrap();
-    assert_eq!(rows, rows_of(&all));
+    // A shard given twice is refused, naming both manifests (it used to merge silently).
+    let m = merge(&[shard(1), shard(1), shard(2), shard(3), shard(4)]).unwrap_err().to_string();
+    assert!(
+        m.contains("case index 0") && m.contains("manifest 1 (shard 1/4)") && m.contains("manifest 2 (shard 1/4)"),
+        "{m}"
+    );
+    // So are overlapping shards of different counts.
+    let mut half = meta.clone();
+    half["shard"] = json!("1/2");
+    let m = merge(&[shard(1), (half, rows_of(&shard_cases(&all, &Shard { k: 1, n: 2 })))]).unwrap_err().to_string();
+    assert!(m.contains("case index 0") && m.contains("shard 1/2") && m.contains("overlap"), "{m}");
 }
 
 #[test]

@@ -16,17 +16,20 @@
 //! Architecture invariant: this crate and the CLI are the only crates that touch files. The
 //! writers themselves are pure functions from a [`Surface`] to bytes, so they can be tested
 //! without a file system and their output diffed byte for byte; only [`OutputSet::commit`]
-//! performs I/O.
+//! and [`RunDir`] perform I/O.
 //!
 //! # Why atomic staging
 //!
 //! A run writes several files that only make sense together (one per region, whose interface
 //! vertices share `GlobalNodeID`s). If a run failed half-way and left some new files next to
 //! some old ones, a pipeline would silently mesh a mix of two models. [`OutputSet`] therefore
-//! keeps every file of a run in memory, writes each to a temporary name in the target
-//! directory, and renames them into place only once every write has succeeded; on failure it
-//! removes what it created. Renaming inside one directory is atomic on POSIX file systems, so a
-//! reader never sees a half-written file either.
+//! keeps every file of a run in memory and [`RunDir`] writes them into a fresh staging
+//! directory beside the target, then swaps it with the target in one atomic exchange (Linux)
+//! or two renames, removing the old run: the target holds exactly the old or the new run,
+//! never a mix and never files of an older model. A folder that is not a run of aneumesh is
+//! never replaced. Leftovers of killed writers are removed by the next run.
+//! [`OutputSet::commit`] is the per-file variant for files added to a shared folder (a
+//! cohort's manifests): each file appears old or complete.
 //!
 //! # Numbers and determinism
 //!
@@ -55,7 +58,10 @@ pub mod vtp_read;
 
 pub use format::Format;
 pub use obj::obj;
-pub use output::{FileNameError, OutputSet};
+pub use output::{
+    abandon_staged, clean_stale_in, is_not_a_run_dir, remove_run, FileNameError, NotARunDir, OutputSet, RunDir,
+    RUN_MARKER,
+};
 pub use stl::{stl_ascii, stl_binary};
 pub use sv_read::{read_ctgr, read_pth, ContourGroup, PathPoint, SvContour, SvError, SvPath};
 pub use vtk::{vtk_legacy, vtp};
