@@ -14,7 +14,8 @@ pub enum Error {
     /// pinch, a boolean the rounding defeats). The CLI exits with 1; Python raises
     /// `aneumesh.GeometryError`.
     Geometry(String),
-    /// A file that cannot be read or written. The CLI exits with 1; Python raises `OSError`.
+    /// A file that cannot be written (or a run folder that cannot be prepared). The CLI exits
+    /// with 3; Python raises `OSError`.
     Io(String),
 }
 
@@ -143,3 +144,21 @@ pub(crate) fn writing(file: &str) -> impl Fn(&dyn std::fmt::Display) -> Error + 
 
 /// Shorthand for the library's results.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_are_shortened_and_names_kept() {
+        let huge = format!("length = {}: too long", 1e300);
+        assert_eq!(short_numbers(&huge), "length = 1e300: too long");
+        assert_eq!(short_numbers("ilt_width = 239.99999999999997 deg"), "ilt_width = 240 deg");
+        assert_eq!(short_numbers("x = 0.000000000012345678901"), "x = 1.23457e-11");
+        assert_eq!(
+            short_numbers("a5.radii[0] = 1.5, case_123456789012345 at 12.25 mm"),
+            "a5.radii[0] = 1.5, case_123456789012345 at 12.25 mm"
+        );
+        assert_eq!(short(-2.5e-7), "-2.5e-7");
+    }
+}

@@ -159,3 +159,43 @@ fn names_with_directories_are_refused() {
     // try_add keeps nothing for commit.
     assert!(s.refused().is_none());
 }
+
+/// `RunDir`: a run replaces an earlier run whole, never a folder aneumesh did not write, and
+/// leaves nothing beside the target.
+#[test]
+fn run_dir_replaces_a_run_whole_and_refuses_foreign_folders() {
+    use aneumesh_io::{is_not_a_run_dir, RunDir};
+    let root = scratch("run_dir");
+    let dir = root.join("out");
+    let report = |files: &str| format!("{{\"tool\": \"aneumesh\", \"regions\": [{{\"files\": [{files}]}}]}}");
+    let mut first = set(&[("ilt.stl", b"old ilt"), ("lumen.stl", b"old lumen")]);
+    first.add("report.json", report("\"ilt.stl\", \"lumen.stl\"").into_bytes());
+    RunDir::prepare(&dir).unwrap().commit(&first).unwrap();
+    assert_eq!(listing(&dir), ["ilt.stl", "lumen.stl", "report.json"]);
+    let mut second = set(&[("wall.stl", b"new wall")]);
+    second.add("report.json", report("\"wall.stl\"").into_bytes());
+    let prepared = RunDir::prepare(&dir).unwrap();
+    assert_eq!(listing(&root).len(), 2, "the staging folder exists beside the target");
+    prepared.commit(&second).unwrap();
+    assert_eq!(listing(&dir), ["report.json", "wall.stl"]);
+    assert_eq!(listing(&root), ["out"]);
+    // Dropped unused: the staging folder goes.
+    drop(RunDir::prepare(&dir).unwrap());
+    assert_eq!(listing(&root), ["out"]);
+    // A file the user added makes the folder not replaceable.
+    fs::write(dir.join("notes.txt"), b"mine").unwrap();
+    let e = RunDir::prepare(&dir).unwrap_err();
+    assert!(is_not_a_run_dir(&e) && e.to_string().contains("notes.txt"), "{e}");
+    // A folder without aneumesh's report.json is refused too.
+    let foreign = root.join("foreign");
+    fs::create_dir(&foreign).unwrap();
+    fs::write(foreign.join("report.json"), b"{\"tool\": \"other\"}").unwrap();
+    assert!(is_not_a_run_dir(&RunDir::prepare(&foreign).unwrap_err()));
+    assert_eq!(listing(&root), ["foreign", "out"]);
+    // remove_run removes a run of aneumesh, never anything else.
+    assert!(!aneumesh_io::remove_run(&foreign).unwrap());
+    fs::remove_file(dir.join("notes.txt")).unwrap();
+    assert!(aneumesh_io::remove_run(&dir).unwrap());
+    assert_eq!(listing(&root), ["foreign"]);
+    fs::remove_dir_all(&root).unwrap();
+}
