@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 mod argv;
+pub mod budget;
 mod cases;
 pub mod cohort;
 mod error;

@@ -2,6 +2,7 @@
 //! into every requested format, the report and the preview, all in memory. Nothing here
 //! touches a file; [`Build::write`] commits the files atomically.
 
+use crate::budget;
 use crate::cases::Case;
 use crate::error::writing;
 use crate::report::{self, Report};
@@ -181,7 +182,120 @@ fn check_options(o: &Options) -> Result<()> {
     if !(o.edge_length.is_finite() && o.edge_length > 0.0) {
         return Err(Error::Input(format!("edge_length = {}: must be a positive length in mm", o.edge_length)));
     }
+    // Lengths of the options are bounded as the model's are (sweep::loft::MIN_LENGTH and
+    // MAX_LENGTH): a micrometre edge asks for more than any memory, a 10 m one is a typo.
+    let (lo, hi) = (sweep::loft::MIN_LENGTH, sweep::loft::MAX_LENGTH);
+    if !(lo..=hi).contains(&o.edge_length) {
+        return Err(Error::Input(format!(
+            "edge_length = {}: must be between {lo} and {hi} mm",
+            sweep::model::short(o.edge_length)
+        )));
+    }
+    for (field, v) in [("chord_tol", o.chord_tol), ("bl_first_height", o.bl_first_height)] {
+        if let Some(v) = v.filter(|v| v.is_finite() && *v > hi) {
+            return Err(Error::Input(format!("{field} = {}: must be at most {hi} mm", sweep::model::short(v))));
+        }
+    }
+    if o.ilt_cutoff.is_finite() && o.ilt_cutoff > hi {
+        return Err(Error::Input(format!(
+            "ilt_cutoff = {}: must be at most {hi} mm",
+            sweep::model::short(o.ilt_cutoff)
+        )));
+    }
     Ok(())
+}
+
+/// Refuses a run whose memory estimate exceeds the budget (`budget`), before the model is
+/// sampled: the sweep's grid (rings x segments x boundaries, `sweep::model::grid_estimate`)
+/// and, for a volume run, the mesher's cell count (`tetmesh::estimate_size`: layers,
+/// sublayers, boundary-layer rows, element kind), at the bytes per vertex and per cell measured
+/// in `budget`. The message names the option that asks for most of it.
+fn check_memory(case: &Case, o: &Options, res: &Resolution, volume: Option<&tetmesh::VolumeOptions>) -> Result<()> {
+    use sweep::model::count;
+    let grid = sweep::model::grid_estimate(&case.loft, &case.stack, res)?;
+    let vertices = grid.vertices();
+    let surface = vertices * budget::SURFACE_BYTES_PER_VERTEX;
+    let (field, value, fix) = if o.segments.is_some() {
+        ("segments", grid.segments.to_string(), "give fewer segments")
+    } else if let Some(t) = o.chord_tol.filter(|_| grid.around == "chord_tol" || grid.along == "chord_tol") {
+        ("chord_tol", sweep::model::short(t), "give a larger chord_tol")
+    } else {
+        ("edge_length", sweep::model::short(o.edge_length), "give a larger edge_length (or a smaller model)")
+    };
+    let mut estimate = budget::Estimate {
+        bytes: surface,
+        what: format!(
+            "{} surface vertices: {} rings of {} segments on {} boundaries",
+            count(vertices.round()),
+            grid.rings,
+            grid.segments,
+            grid.boundaries
+        ),
+        field,
+        value,
+        fix,
+    };
+    if let Some(v) = volume {
+        let ilt = ilt_layers_estimate(case, v);
+        let size = tetmesh::estimate_size(v, case.stack.regions(), ilt, grid.rings, grid.segments)?;
+        let cells = size.cells * budget::cell_bytes(v.element);
+        estimate.bytes += cells;
+        estimate.what += &format!(
+            ", and {} {} cells on {} rows",
+            count(size.cells.round()),
+            crate::names::Named::name(v.element),
+            size.rows
+        );
+        // The layer option adding most rows, when those outweigh the core disk (n / 10 rows'
+        // worth of nodes) and the cells the surfaces.
+        let rows = [
+            ("wall_layers", v.wall_layers, size.wall_rows, "give fewer wall_layers"),
+            ("ilt_layers", ilt, size.ilt_rows, "give fewer ilt_layers"),
+            ("bl_count", size.bl_rows, size.bl_rows, "give fewer boundary layers (bl_count)"),
+        ];
+        if let Some(r) = rows.iter().max_by_key(|r| r.2) {
+            if cells > surface && r.2 as f64 > grid.segments as f64 / 10.0 {
+                (estimate.field, estimate.value, estimate.fix) = (r.0, r.1.to_string(), r.3);
+            }
+        }
+    }
+    estimate.bytes = estimate.bytes * budget::SLACK + budget::FIXED_BYTES;
+    budget::check(&estimate, &budget::Budget::system())
+}
+
+/// The elements through the thrombus the mesher will use, estimated from the stations before
+/// the model is sampled (their largest thickness bounds the sampled one's: the default
+/// interpolant does not overshoot): the given count or the graded default, never more than the
+/// grading uses (see [`useful_ilt_layers`]).
+fn ilt_layers_estimate(case: &Case, v: &tetmesh::VolumeOptions) -> usize {
+    let Some(b) = case.stack.regions().iter().position(|&r| r == aneumesh_core::Region::Ilt) else {
+        return 1;
+    };
+    let (inner, outer) = (case.stack.boundaries()[b - 1], case.stack.boundaries()[b]);
+    let t_max = case
+        .loft
+        .stations()
+        .iter()
+        .map(|st| st.boundaries[outer].radius_range().1 - st.boundaries[inner].radius_range().0)
+        .fold(0.0, f64::max);
+    let useful = useful_ilt_layers(t_max, v.edge_length).min(tetmesh::mesher::MAX_LAYERS);
+    v.ilt_layers.map_or(useful, |m| m.min(useful))
+}
+
+/// The most elements through a thrombus at most `t_max` thick that change the mesh: the
+/// mesher grades its sublayers with the local thickness t, ceil(t / edge_length) of them where
+/// that is fewer than asked for, the rows beyond merging into its outer surface. So any count
+/// above max(2, ceil(t_max / edge_length)) (the graded default) builds the same mesh as that
+/// count, after allocating every row first (100,000 took 7.2 GB for the mesh of 2): such a
+/// count is clamped to it, with a warning in the report. Counts above
+/// `tetmesh::mesher::MAX_LAYERS` are refused outright, as typos.
+fn useful_ilt_layers(t_max: f64, edge_length: f64) -> usize {
+    let m = (t_max / edge_length).ceil();
+    if m.is_finite() && m < tetmesh::mesher::MAX_LAYERS as f64 {
+        (m as usize).max(2)
+    } else {
+        tetmesh::mesher::MAX_LAYERS
+    }
 }
 
 /// Adds the flow extensions the options ask for to the case's loft.
@@ -251,11 +365,26 @@ fn formats(o: &Options) -> Result<Vec<Format>> {
 /// The lofted pipeline: sampling, optional volume mesh, encoding, report, preview.
 fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Duration) -> Result<Build> {
     let res = resolution(o);
+    let mut volume_opts = o.volume.map(|kind| volume_options(o, kind)).transpose()?;
+    check_memory(case, o, &res, volume_opts.as_ref())?;
     let model = sweep::build_model(&case.loft, &case.stack, &res, tol)?;
     let t_sample = t0.elapsed();
     let formats = formats(o)?;
-    let volume = match o.volume {
-        Some(kind) => Some(tetmesh::mesh_volume(&case.loft, &model, &volume_options(o, kind)?)?),
+    let mut warnings = Vec::new();
+    if let Some(v) = volume_opts.as_mut() {
+        if let (Some(m), Some(t)) = (v.ilt_layers, tetmesh::ilt_thickness(&model)) {
+            let useful = useful_ilt_layers(t, v.edge_length);
+            if m > useful {
+                warnings.push(format!(
+                    "ilt_layers = {m}: the thrombus is at most {t:.4} mm thick, so at edge_length {} its elements are graded down to {useful} (the rows beyond merge into its outer surface); {useful} used, which builds the same mesh",
+                    sweep::model::short(v.edge_length)
+                ));
+                v.ilt_layers = Some(useful);
+            }
+        }
+    }
+    let volume = match &volume_opts {
+        Some(v) => Some(tetmesh::mesh_volume(&case.loft, &model, v)?),
         None => None,
     };
     let t_volume = t0.elapsed();
@@ -292,6 +421,7 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         formats: &formats,
         times: [t_loft, t_sample, t_volume, t_encode],
     })?;
+    report.warnings.extend(warnings);
     if o.preview {
         let title = o.preview_title.clone().unwrap_or_default();
         let png = crate::preview::render(&title, &report, &surfaces, crate::preview::DEFAULT_SIZE);

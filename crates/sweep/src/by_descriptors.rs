@@ -157,11 +157,26 @@ fn check_positive(field: &str, v: Option<f64>, unit: &str) -> Result<(), SweepEr
     }
 }
 
+/// A given size within `MIN_LENGTH` and `MAX_LENGTH` mm (see their docs).
+fn check_bounded(field: &str, v: Option<f64>) -> Result<(), SweepError> {
+    use crate::loft::{MAX_LENGTH, MIN_LENGTH};
+    match v {
+        Some(x) if !(MIN_LENGTH..=MAX_LENGTH).contains(&x) => Err(SweepError::input(
+            field,
+            crate::model::short(x),
+            format!("must be between {MIN_LENGTH} and {MAX_LENGTH} mm"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 fn check_thickness(field: &str, v: f64) -> Result<(), SweepError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
+    if !(v.is_finite() && v >= 0.0) {
         Err(SweepError::input(field, v, "must be zero or a positive number of millimetres"))
+    } else if v != 0.0 {
+        check_bounded(field, Some(v))
+    } else {
+        Ok(())
     }
 }
 
@@ -222,6 +237,7 @@ pub fn resolve(req: &DescriptorRequest) -> Result<Resolved, SweepError> {
 fn check_request(req: &DescriptorRequest) -> Result<(), SweepError> {
     for (f, v) in [("d_max", req.d_max), ("l_aaa", req.l_aaa), ("d_pn", req.d_pn), ("d_dn", req.d_dn)] {
         check_positive(f, v, " of millimetres")?;
+        check_bounded(f, v)?;
     }
     check_positive("gamma", req.gamma, " (D_max / L_AAA)")?;
     check_positive("chi", req.chi, " (D_max / D_pn; above 1 for a dilation)")?;
@@ -237,6 +253,7 @@ fn check_request(req: &DescriptorRequest) -> Result<(), SweepError> {
     if !(req.length.is_finite() && req.length > 0.0) {
         return Err(SweepError::input("length", req.length, "must be a positive number of millimetres"));
     }
+    check_bounded("length", Some(req.length))?;
     check_thickness("wall_thickness_intima", req.wall_thickness_intima)?;
     check_thickness("wall_thickness_media", req.wall_thickness_media)?;
     check_thickness("wall_thickness_adventitia", req.wall_thickness_adventitia)?;

@@ -5,7 +5,7 @@
 
 use crate::error::SweepError;
 use crate::interp::{Hermite, Interp};
-use crate::loft::Loft;
+use crate::loft::{Loft, MAX_COORDINATE_RATIO, MAX_LENGTH, MIN_LENGTH};
 use crate::model::LayerStack;
 use crate::section::{Shape, Station};
 use aneumesh_core::{Region, Tolerances};
@@ -80,19 +80,34 @@ pub fn region_name(set: RegionSet, id: u32) -> String {
     Region::from_id(id).map(|r| set.file_name(r).to_string()).unwrap_or_else(|| format!("region_{id}"))
 }
 
+/// A positive length in mm, between `MIN_LENGTH` and `MAX_LENGTH` (a smaller or larger one is
+/// a units error: see their docs).
 fn positive(field: &str, v: f64) -> Result<(), SweepError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
+    if !(v.is_finite() && v > 0.0) {
         Err(SweepError::input(field, v, "must be a positive number of millimetres"))
+    } else if !(MIN_LENGTH..=MAX_LENGTH).contains(&v) {
+        Err(SweepError::input(
+            field,
+            crate::model::short(v),
+            format!("must be between {MIN_LENGTH} and {MAX_LENGTH} mm"),
+        ))
+    } else {
+        Ok(())
     }
 }
 
+/// A thickness in mm: zero (the layer is left out) or a positive length as [`positive`].
 fn non_negative(field: &str, v: f64) -> Result<(), SweepError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
+    if !(v.is_finite() && v >= 0.0) {
         Err(SweepError::input(field, v, "must be zero or a positive number of millimetres"))
+    } else if v != 0.0 && !(MIN_LENGTH..=MAX_LENGTH).contains(&v) {
+        Err(SweepError::input(
+            field,
+            crate::model::short(v),
+            format!("must be 0 (no layer) or between {MIN_LENGTH} and {MAX_LENGTH} mm"),
+        ))
+    } else {
+        Ok(())
     }
 }
 
@@ -184,18 +199,37 @@ pub fn idealized_shaped(p: &IdealizedParams, shape: &SacShape, interp: Interp) -
     non_negative("wall_thickness_media", p.wall_thickness_media)?;
     non_negative("wall_thickness_adventitia", p.wall_thickness_adventitia)?;
     non_negative("wall_thickness_ILT", p.wall_thickness_ilt)?;
+    // The model's size: its largest outer radius (an ellipse's major semi-axis is at most
+    // r / sqrt(ellipticity) of it, counted in).
+    let size = (p.radius_nondilated.max(p.radius_dilated)
+        + p.wall_thickness_intima
+        + p.wall_thickness_media
+        + p.wall_thickness_adventitia)
+        / shape.ellipticity.sqrt();
     for (f, v) in [("x_shift", p.x_shift), ("y_shift", p.y_shift)] {
         if !v.is_finite() {
             return Err(SweepError::input(f, v, "must be a finite number of millimetres"));
         }
+        if v.abs() + size > MAX_COORDINATE_RATIO * size {
+            return Err(SweepError::input(
+                f,
+                crate::model::short(v),
+                format!(
+                    "the sac would lie {} mm from the axis, more than {MAX_COORDINATE_RATIO:e} times the model's size (its largest radius, {} mm); binary STL keeps f32 coordinates (about 7 digits), which could not resolve its triangles there. Give a shift of at most {} mm",
+                    crate::model::short(v.abs()),
+                    crate::model::short(size),
+                    crate::model::short((MAX_COORDINATE_RATIO - 1.0) * size)
+                ),
+            ));
+        }
     }
     let mid = 0.5 * (p.radius_nondilated + p.radius_dilated);
-    if p.wall_thickness_ilt >= p.radius_dilated || 0.5 * p.wall_thickness_ilt >= mid {
+    if p.wall_thickness_ilt > p.radius_dilated - MIN_LENGTH || 0.5 * p.wall_thickness_ilt > mid - MIN_LENGTH {
         return Err(SweepError::input(
             "wall_thickness_ILT",
             p.wall_thickness_ilt,
             format!(
-                "must be less than radius_dilated ({}) and than twice the mid-ramp radius ({}), so the lumen keeps a positive radius",
+                "must be less than radius_dilated ({}) and than twice the mid-ramp radius ({}) by at least {MIN_LENGTH} mm, so the lumen keeps a positive radius",
                 p.radius_dilated, 2.0 * mid
             ),
         ));

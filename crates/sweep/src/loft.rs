@@ -28,6 +28,24 @@ use glam::{DVec2, DVec3};
 /// The most centerline points one flow extension may add (`Loft::extend`).
 pub const MAX_EXTENSION_POINTS: usize = 100_000;
 
+/// The smallest length a model may have where a positive one is required (a radius, the
+/// centerline's length, a layer's thickness where it is given), mm. Below a micrometre the
+/// surfaces' triangles round to zero area in the f32 STL and their volumes to zero: a value
+/// this small is a units error, not a vessel.
+pub const MIN_LENGTH: f64 = 1e-3;
+
+/// The largest length or radius a model may have, mm: 10 m. A vessel of a kilometre is an
+/// input error (metres given as millimetres, a digit too many), and lengths above this only
+/// serve to exhaust memory or overflow coordinates.
+pub const MAX_LENGTH: f64 = 1e4;
+
+/// How far from the origin a model may lie, in multiples of its size (its largest outer
+/// radius). Binary STL stores f32 coordinates, which keep about 7 significant digits: at 1e5
+/// sizes from the origin the f32 spacing is about 1/100 of the size, so a triangle of the
+/// mesh's edge length is still resolved; beyond it the STL collapses (and far beyond, the
+/// coordinates overflow).
+pub const MAX_COORDINATE_RATIO: f64 = 1e5;
+
 /// The stations on their centerline and the interpolants built from them. The fields are
 /// private because the interpolants are derived from the stations: a loft is made by
 /// `Loft::new` (or `extend`) and read through the accessors named as its fields.
@@ -70,6 +88,13 @@ impl Loft {
             ));
         }
         let length = centerline.length();
+        if !(MIN_LENGTH..=MAX_LENGTH).contains(&length) {
+            return Err(SweepError::input(
+                "centerline",
+                format!("{} mm long", crate::model::short(length)),
+                format!("the vessel must be between {MIN_LENGTH} and {MAX_LENGTH} mm long"),
+            ));
+        }
         let nb = stations[0].boundaries.len();
         if nb == 0 {
             return Err(SweepError::input(
@@ -113,6 +138,7 @@ impl Loft {
             }
             check_nesting(st)?;
         }
+        check_reach(&centerline, &stations)?;
         let s: Vec<f64> = stations.iter().map(|st| st.s).collect();
         let series = |f: &dyn Fn(&Station) -> f64| -> Vec<f64> { stations.iter().map(f).collect() };
         let center_u = Hermite::new(&s, &series(&|st| st.center.x), interp)?;
@@ -154,6 +180,19 @@ impl Loft {
         let last = self.stations.last().unwrap();
         let e_in = inlet * 2.0 * first.boundaries[0].size();
         let e_out = outlet * 2.0 * last.boundaries[0].size();
+        for (field, v, e) in [("extend_inlet", inlet, e_in), ("extend_outlet", outlet, e_out)] {
+            if e + l > MAX_LENGTH {
+                return Err(SweepError::input(
+                    field,
+                    crate::model::short(v),
+                    format!(
+                        "an extension of {} mm makes the vessel {} mm long, more than the limit of {MAX_LENGTH} mm; give a shorter extension",
+                        crate::model::count(e),
+                        crate::model::count(e + l)
+                    ),
+                ));
+            }
+        }
         let knots = cl.knot_arc_lengths();
         let pts: Vec<glam::DVec3> = knots.iter().map(|&s| cl.point(s)).collect();
         let (t0, t1) = (cl.tangent(0.0), cl.tangent(l));
@@ -418,6 +457,38 @@ const CHECK_ANGLES: usize = 1440;
 
 /// Every boundary of a station must have a positive radius and enclose the one inside it, at
 /// every angle (checked on `CHECK_ANGLES` rays and, for contours, at their points).
+/// Refuses a model whose coordinates reach beyond `MAX_COORDINATE_RATIO` times its size (the
+/// largest outer radius): a section centre or a centerline point too far from the origin for
+/// the f32 STL to resolve the model's triangles there.
+fn check_reach(centerline: &Centerline, stations: &[Station]) -> Result<(), SweepError> {
+    let size = stations.iter().map(|st| st.boundaries[st.boundaries.len() - 1].radius_range().1).fold(0.0, f64::max);
+    let limit = MAX_COORDINATE_RATIO * size;
+    let rule = |reach: f64| {
+        format!(
+            "the model would reach {} mm from the origin, more than {MAX_COORDINATE_RATIO:e} times its size (its largest radius, {} mm: {} mm); binary STL keeps f32 coordinates (about 7 digits), which could not resolve its triangles there. Move the model towards the origin",
+            crate::model::count(reach),
+            crate::model::short(size),
+            crate::model::count(limit)
+        )
+    };
+    let far = |p: DVec3| p.abs().max_element();
+    let cl_reach = centerline.knot_arc_lengths().iter().map(|&s| far(centerline.point(s))).fold(0.0, f64::max);
+    if cl_reach + size > limit {
+        return Err(SweepError::input("centerline", "", rule(cl_reach + size)));
+    }
+    for st in stations {
+        let reach = cl_reach + st.center.abs().max_element() + size;
+        if reach > limit {
+            return Err(SweepError::input(
+                format!("{}.center", st.name),
+                format!("[{}, {}]", crate::model::short(st.center.x), crate::model::short(st.center.y)),
+                rule(reach),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_nesting(st: &Station) -> Result<(), SweepError> {
     for (b, shape) in st.boundaries.iter().enumerate() {
         if let Some(why) = shape.defect() {
@@ -451,6 +522,13 @@ fn check_nesting(st: &Station) -> Result<(), SweepError> {
                     format!("{}.radii[{b}]", st.name),
                     r,
                     format!("the radius{at} must be at least the radius inside it ({prev}); boundaries are listed from the lumen outwards and each must enclose the one before"),
+                ));
+            }
+            if r > MAX_LENGTH || (b == 0 && r < MIN_LENGTH) {
+                return Err(SweepError::input(
+                    format!("{}.radii[{b}]", st.name),
+                    crate::model::short(r),
+                    format!("the radius{at} must be between {MIN_LENGTH} and {MAX_LENGTH} mm"),
                 ));
             }
             prev = r;

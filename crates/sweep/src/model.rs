@@ -450,7 +450,7 @@ fn cap_points_estimate(loft: &Loft, stack: &LayerStack, n: usize) -> f64 {
 
 /// A count or length for a message: as it is up to 1e9, else in exponent form (an absurd
 /// request asks for numbers of hundreds of digits).
-pub(crate) fn count(x: f64) -> String {
+pub fn count(x: f64) -> String {
     if x.abs() < 1e9 {
         format!("{x}")
     } else {
@@ -460,7 +460,7 @@ pub(crate) fn count(x: f64) -> String {
 
 /// A value as the user gave it: plain, or in the exponent form where that is shorter and the
 /// plain one long (both exact), so that 1e-300 is not printed with 300 zeros.
-pub(crate) fn short(x: f64) -> String {
+pub fn short(x: f64) -> String {
     let (plain, exp) = (format!("{x}"), format!("{x:e}"));
     if plain.len() > 12 && exp.len() < plain.len() {
         exp
@@ -511,6 +511,45 @@ pub fn grid_size(
     stack: &LayerStack,
     res: &Resolution,
 ) -> Result<(usize, Vec<f64>, AngleTable), SweepError> {
+    grid_plan(loft, stack, res).map(|(n, steps, table, _)| (n, steps, table))
+}
+
+/// The size of the grid `build_model` would sample, and the resolution fields that decide
+/// it, for a memory estimate before anything of that size is allocated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridSize {
+    /// Segments around.
+    pub segments: usize,
+    /// Rings along (one at every station and the steps between).
+    pub rings: usize,
+    /// Selected boundaries (each a ring of `segments` vertices per ring).
+    pub boundaries: usize,
+    /// Estimated interior points of both end caps.
+    pub cap_points: f64,
+    /// The resolution field that decided the segments around, and the one that decided the
+    /// most rings on one station interval (`edge_length`, `segments`, `chord_tol`,
+    /// `min_segments`, `max_aspect`, `along_tol_factor`).
+    pub around: &'static str,
+    pub along: &'static str,
+}
+
+impl GridSize {
+    /// Grid vertices (rings x segments x boundaries) plus the caps' interior points.
+    pub fn vertices(&self) -> f64 {
+        (self.rings * self.segments * self.boundaries) as f64 + self.cap_points
+    }
+}
+
+/// [`grid_size`]'s checks, returning the grid's [`GridSize`].
+pub fn grid_estimate(loft: &Loft, stack: &LayerStack, res: &Resolution) -> Result<GridSize, SweepError> {
+    grid_plan(loft, stack, res).map(|(.., size)| size)
+}
+
+fn grid_plan(
+    loft: &Loft,
+    stack: &LayerStack,
+    res: &Resolution,
+) -> Result<(usize, Vec<f64>, AngleTable, GridSize), SweepError> {
     res.validate()?;
     stack.validate(loft)?;
     let outer = stack.boundaries[stack.boundaries.len() - 1];
@@ -571,7 +610,15 @@ pub fn grid_size(
         })
         .collect();
     check_model_size(rings, n, nb, caps, &around, most.1, false)?;
-    Ok((n, steps, table))
+    let size = GridSize {
+        segments: n,
+        rings: rings as usize,
+        boundaries: nb,
+        cap_points: caps,
+        around: around.field,
+        along: most.1.field,
+    };
+    Ok((n, steps, table, size))
 }
 
 /// Samples the loft and assembles the region surfaces of `stack`.

@@ -10,7 +10,7 @@ pub mod mesher;
 pub mod quality;
 
 pub use error::MeshError;
-pub use mesher::{mesh_volume, BoundaryLayer, Element, VolumeOptions};
+pub use mesher::{estimate_size, ilt_thickness, mesh_volume, BoundaryLayer, Element, MeshSize, VolumeOptions};
 
 impl aneumesh_core::Named for Element {
     const FIELD: &'static str = "volume";

@@ -136,6 +136,30 @@ pub const MAX_LAYERS: usize = 1000;
 pub const MAX_NODES: usize = 100_000_000;
 
 fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
+    validate_counts(opts)?;
+    if let Some(bl) = opts.boundary_layer {
+        let total: f64 = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).sum();
+        let r_min = (0..model.rings().len())
+            .flat_map(|k| (0..model.segments()).map(move |j| (k, j)))
+            .map(|(k, j)| model.radius(k, 0, j))
+            .fold(f64::INFINITY, f64::min);
+        // Leave at least a fifth of the radius for the core, or its elements get squeezed.
+        if total >= 0.8 * r_min {
+            return Err(MeshError::input(
+                "bl_first_height",
+                bl.first_height,
+                format!(
+                    "the {} boundary layers (growth {}) are {total:.4} mm thick in all, but the lumen radius goes down to {r_min:.4} mm; they must fit in 80% of it. Lower the first height, the growth or the count",
+                    bl.count, bl.growth
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The options on their own: layer counts in range, lengths positive.
+fn validate_counts(opts: &VolumeOptions) -> Result<(), MeshError> {
     if opts.wall_layers == 0 {
         return Err(MeshError::input("wall_layers", 0, "give at least 1 element through each wall layer"));
     }
@@ -167,22 +191,6 @@ fn validate(opts: &VolumeOptions, model: &Model) -> Result<(), MeshError> {
         }
         if bl.count > MAX_LAYERS {
             return Err(MeshError::input("bl_count", bl.count, format!("must be at most {MAX_LAYERS}")));
-        }
-        let total: f64 = (0..bl.count).map(|i| bl.first_height * bl.growth.powi(i as i32)).sum();
-        let r_min = (0..model.rings().len())
-            .flat_map(|k| (0..model.segments()).map(move |j| (k, j)))
-            .map(|(k, j)| model.radius(k, 0, j))
-            .fold(f64::INFINITY, f64::min);
-        // Leave at least a fifth of the radius for the core, or its elements get squeezed.
-        if total >= 0.8 * r_min {
-            return Err(MeshError::input(
-                "bl_first_height",
-                bl.first_height,
-                format!(
-                    "the {} boundary layers (growth {}) are {total:.4} mm thick in all, but the lumen radius goes down to {r_min:.4} mm; they must fit in 80% of it. Lower the first height, the growth or the count",
-                    bl.count, bl.growth
-                ),
-            ));
         }
     }
     Ok(())
@@ -265,8 +273,6 @@ pub fn mesh_volume(loft: &Loft, model: &Model, opts: &VolumeOptions) -> Result<V
 /// Step 1: the template's rows from the core outwards (boundary-layer rows, then each layer's
 /// sublayer rows and its outer boundary), and the thrombus's sublayer count (1 without one).
 fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize), MeshError> {
-    let n = model.segments();
-    let nr = model.rings().len();
     let regions = model.stack().regions();
     let mut rows: Vec<Row> = Vec::new();
     if let Some(bl) = opts.boundary_layer {
@@ -285,10 +291,7 @@ fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize
                 Some(m) => m,
                 None => {
                     // Graded with the largest thickness: one element per edge length, at least 2.
-                    let t_max = (0..nr)
-                        .flat_map(|k| (0..n).map(move |j| (k, j)))
-                        .map(|(k, j)| model.radius(k, b, j) - model.radius(k, b - 1, j))
-                        .fold(0.0, f64::max);
+                    let t_max = layer_thickness(model, b);
                     let m = (t_max / opts.edge_length).ceil();
                     if m > MAX_LAYERS as f64 {
                         return Err(MeshError::input(
@@ -312,6 +315,75 @@ fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize
         rows.push(Row::Boundary(b));
     }
     Ok((rows, ilt_count))
+}
+
+/// The largest thickness of the layer inside selected boundary `b` (`b` >= 1) on the grid.
+fn layer_thickness(model: &Model, b: usize) -> f64 {
+    let (n, nr) = (model.segments(), model.rings().len());
+    (0..nr)
+        .flat_map(|k| (0..n).map(move |j| (k, j)))
+        .map(|(k, j)| model.radius(k, b, j) - model.radius(k, b - 1, j))
+        .fold(0.0, f64::max)
+}
+
+/// The thrombus's largest thickness on the model's grid, when its stack has one.
+///
+/// Its sublayers are graded with the local thickness t, ceil(t / edge_length) of them where
+/// that is fewer than asked for (the rows beyond merge into its outer boundary), so more than
+/// ceil(t_max / edge_length) elements through the thrombus build the very mesh that count
+/// builds, only with more rows allocated first.
+pub fn ilt_thickness(model: &Model) -> Option<f64> {
+    let b = model.stack().regions().iter().position(|&r| r == Region::Ilt)?;
+    Some(layer_thickness(model, b))
+}
+
+/// The size of the mesh [`mesh_volume`] would build, counted before the model is sampled: no
+/// element where a layer has zero thickness is dropped, so it is an upper bound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshSize {
+    /// Template rows (boundary-layer rows, every layer boundary, the sublayer rows).
+    pub rows: usize,
+    /// Rows the options add: the wall layers' sublayers, the thrombus's, the boundary layers.
+    pub wall_rows: usize,
+    pub ilt_rows: usize,
+    pub bl_rows: usize,
+    /// Nodes before quadratic mid-edge nodes, and cells.
+    pub nodes: f64,
+    pub cells: f64,
+}
+
+/// [`MeshSize`] of a model of `rings` rings of `segments` around with these regions (lumen
+/// first) and `ilt_layers` elements through the thrombus, checking the layer counts first.
+pub fn estimate_size(
+    opts: &VolumeOptions,
+    regions: &[Region],
+    ilt_layers: usize,
+    rings: usize,
+    segments: usize,
+) -> Result<MeshSize, MeshError> {
+    validate_counts(opts)?;
+    let bl_rows = opts.boundary_layer.map_or(0, |b| b.count);
+    let ilt = regions.contains(&Region::Ilt);
+    let walls = regions.len().saturating_sub(1 + usize::from(ilt));
+    let (wall_rows, ilt_rows) = (walls * opts.wall_layers, if ilt { ilt_layers } else { 0 });
+    let rows = bl_rows + 1 + wall_rows + ilt_rows;
+    let n = segments as f64;
+    // The core disk: about n^2 / 10.9 interior points (see `sweep::caps`), 2 P + n - 2
+    // triangles; two triangles per quad between rows.
+    let core_points = n * n / 10.0;
+    let core_tris = 2.0 * core_points + n;
+    let per_ring = match opts.element {
+        Element::Tet4 | Element::Tet10 => 3.0 * (core_tris + 2.0 * n * (rows - 1) as f64),
+        Element::Hex8 => core_tris + n * (rows - 1) as f64,
+    };
+    Ok(MeshSize {
+        rows,
+        wall_rows,
+        ilt_rows,
+        bl_rows,
+        nodes: rings as f64 * (rows as f64 * n + core_points),
+        cells: rings.saturating_sub(1) as f64 * per_ring,
+    })
 }
 
 /// The cross-section triangulated once (step 1): `n` vertices per row numbered angle-major,
