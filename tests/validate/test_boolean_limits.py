@@ -55,11 +55,11 @@ def test_bad_report_path_writes_no_stl(tmp_path):
     out = tmp_path / "u.stl"
     proc = run(["boolean", tmp_path / "a.stl", tmp_path / "b.stl", "--op", "union", "-o", out,
                 "--report", tmp_path / "afile" / "r.json"])
-    assert proc.returncode == 1 and "report" in proc.stderr and not out.exists(), proc.stderr
+    assert proc.returncode == 3 and "report" in proc.stderr and not out.exists(), proc.stderr
     proc = run(["boolean", tmp_path / "a.stl", tmp_path / "b.stl", "--op", "union", "-o", out, "--report", out])
     assert proc.returncode == 2 and not out.exists(), proc.stderr
     proc = run(["cut", tmp_path / "a.stl", "--origin", "0,0,0.5", "--normal", "0,0,1", "-o", tmp_path / "afile" / "c.stl"])
-    assert proc.returncode == 1 and "out" in proc.stderr, proc.stderr
+    assert proc.returncode == 3 and "out" in proc.stderr, proc.stderr
 
 
 def test_empty_results_are_valid_stl_that_read_back(tmp_path):

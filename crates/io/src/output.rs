@@ -303,7 +303,13 @@ pub fn abandon_staged() -> usize {
     let mut list = staged();
     let n = list.len();
     for p in list.drain(..) {
-        let _ = fs::remove_dir_all(&p);
+        // The main thread may be removing the same tree (an old run after the swap), and two
+        // removals racing make one fail on entries the other took: retry until it is gone.
+        for _ in 0..1000 {
+            if fs::remove_dir_all(&p).is_ok() || fs::symlink_metadata(&p).is_err() {
+                break;
+            }
+        }
     }
     std::mem::forget(list);
     n
