@@ -873,6 +873,8 @@ struct Inp {
     surfaces: Vec<(String, Vec<(u64, usize)>)>,
     /// (ELSET, [element id])
     elsets: Vec<(String, Vec<u64>)>,
+    /// (NSET, [node id])
+    nsets: Vec<(String, Vec<u64>)>,
 }
 
 fn keyword_params(line: &str) -> (String, BTreeMap<String, String>) {
@@ -888,7 +890,8 @@ fn keyword_params(line: &str) -> (String, BTreeMap<String, String>) {
 }
 
 fn read_inp(text: &str) -> Inp {
-    let mut inp = Inp { heading: vec![], nodes: vec![], elements: vec![], surfaces: vec![], elsets: vec![] };
+    let mut inp =
+        Inp { heading: vec![], nodes: vec![], elements: vec![], surfaces: vec![], elsets: vec![], nsets: vec![] };
     let mut current = String::new();
     for line in text.lines() {
         assert!(line.len() <= 256, "Abaqus lines are at most 256 characters");
@@ -905,6 +908,10 @@ fn read_inp(text: &str) -> Inp {
                     assert_eq!(p.len(), 1);
                     inp.elsets.push((p["ELSET"].clone(), vec![]));
                 }
+                "*NSET" => {
+                    assert_eq!(p.len(), 1);
+                    inp.nsets.push((p["NSET"].clone(), vec![]));
+                }
                 "*SURFACE" => {
                     assert_eq!(p["TYPE"], "ELEMENT");
                     inp.surfaces.push((p["NAME"].clone(), vec![]));
@@ -919,6 +926,7 @@ fn read_inp(text: &str) -> Inp {
             "*HEADING" => inp.heading.push(line.to_string()),
             "*NODE" => {
                 assert_eq!(w.len(), 4);
+                assert!(w[1..].iter().all(|x| x.len() <= 20), "CalculiX reads 20 characters per real: {line}");
                 inp.nodes.push((w[0].parse().unwrap(), [1, 2, 3].map(|i| w[i].parse().unwrap())));
             }
             "*ELEMENT" => {
@@ -930,6 +938,11 @@ fn read_inp(text: &str) -> Inp {
                 assert!(w.len() <= 16, "at most 16 entries per data line");
                 let ids = w.iter().map(|x| x.parse::<u64>().unwrap());
                 inp.elsets.last_mut().unwrap().1.extend(ids);
+            }
+            "*NSET" => {
+                assert!(w.len() <= 16, "at most 16 entries per data line");
+                let ids = w.iter().map(|x| x.parse::<u64>().unwrap());
+                inp.nsets.last_mut().unwrap().1.extend(ids);
             }
             "*SURFACE" => {
                 assert_eq!(w.len(), 2);
@@ -1010,13 +1023,59 @@ fn inp_reads_back_with_correct_surfaces() {
             assert_eq!(sizes, [3, 3]);
         }
 
+        // Node sets: one per face id, ascending, named as the tag: the nodes of its faces.
+        let faces = global_faces(&m);
+        let ids = m.face_ids();
+        assert_eq!(f.nsets.len(), ids.len());
+        for ((sname, nodes), id) in f.nsets.iter().zip(&ids) {
+            assert_eq!(sname, &default_face_name(*id));
+            let mut want: Vec<u64> =
+                faces.iter().filter(|x| x.1 == *id).flat_map(|x| x.2.iter().map(|&v| v as u64 + 1)).collect();
+            want.sort_unstable();
+            want.dedup();
+            assert_eq!(nodes, &want, "{name}: NSET {sname}");
+        }
+
         // Surfaces: one per face id, ascending; line k is the k-th face of that id, named by
         // an element and an Abaqus face number whose node set is the face's corners, on the
         // side the face normal points away from.
-        let faces = global_faces(&m);
-        let ids = m.face_ids();
-        assert_eq!(f.surfaces.len(), ids.len());
-        for ((sname, lines), id) in f.surfaces.iter().zip(&ids) {
+        let region_names: Vec<String> = m.region_ids().into_iter().map(default_region_name).collect();
+        let (own, by_side): (Vec<_>, Vec<_>) =
+            f.surfaces.iter().partition(|(n, _)| ids.iter().any(|&id| default_face_name(id) == *n));
+        assert_eq!(own.len(), ids.len());
+        // Side surfaces `<tag>_<region>` of interfaces: each face of the tag on that region's
+        // element, its normal pointing out of that element.
+        let mut interfaces = 0;
+        for (sname, lines) in &by_side {
+            let (id, region) = ids
+                .iter()
+                .find_map(|&id| {
+                    let rest = sname.strip_prefix(&format!("{}_", default_face_name(id)))?;
+                    let r = m.region_ids().into_iter().find(|&r| default_region_name(r) == rest)?;
+                    Some((id, r))
+                })
+                .unwrap_or_else(|| panic!("{name}: surface {sname} is neither a tag nor <tag>_<region>"));
+            assert!(region_names.contains(&default_region_name(region)));
+            let mine: Vec<_> = faces.iter().filter(|x| x.1 == id).collect();
+            assert_eq!(lines.len(), mine.len(), "{name}: {sname} covers the interface");
+            for ((el, side), (kind, _, nodes)) in lines.iter().zip(mine) {
+                let (ckind, r, cnodes) = &cells[*el as usize - 1];
+                assert_eq!(*r, region, "{name}: {sname} on another region's element");
+                let table = abaqus_faces(*ckind);
+                let set: Vec<u32> = table[side - 1].iter().map(|&i| cnodes[i - 1]).collect();
+                let corners = face_corners(*kind, nodes);
+                assert_eq!(sorted(set.clone()), sorted(corners.clone()), "{name}: {el}, S{side}");
+                // Abaqus lists its faces with the normal into the element: reversed, outward.
+                let mut outward: Vec<u32> = set.clone();
+                outward.reverse();
+                assert!(points_away_from(&m, &outward, *ckind, cnodes), "{name}: {sname} {el} S{side}");
+            }
+            interfaces += 1;
+        }
+        if name == "cube_tets" || name == "hex_wedge" {
+            assert!(interfaces >= 2, "{name}: an interface has a surface per side");
+        }
+        for ((sname, lines), id) in own.iter().zip(&ids) {
             assert_eq!(sname, &default_face_name(*id));
             let mine: Vec<_> = faces.iter().filter(|x| x.1 == *id).collect();
             assert_eq!(lines.len(), mine.len());

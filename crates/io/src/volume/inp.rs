@@ -1,12 +1,17 @@
-//! Abaqus input (`.inp`): nodes, elements with one element set per region, and one
-//! element-based surface per face tag. CalculiX and most FE pre-processors read the same
+//! Abaqus input (`.inp`): nodes, elements with one element set per region, one node set per
+//! face tag, and element-based surfaces per face tag (and per side of an interface). CalculiX and most FE pre-processors read the same
 //! keywords.
 
-use super::owner::owners_unchecked;
-use super::{block_starts, check_names, check_structure, Names, VolumeError};
-use crate::num::{push_f64, push_int};
+use super::owner::{sides_unchecked, FaceOwner};
+use super::{block_starts, check_names, check_structure, is_plain_name, Names, VolumeError};
+use crate::num::{push_f64_fit, push_int};
 use aneumesh_core::{CellKind, VolumeMesh};
 use std::collections::BTreeSet;
+
+/// CalculiX reads the first 20 characters of each real in `*NODE` and ignores the rest, so no
+/// real is longer (`push_f64_fit`: shortest round trip where it fits, which is always the case
+/// for 0.1 <= |x| < 1e17, else the exponent form with as many digits as fit).
+const REAL_WIDTH: usize = 20;
 
 /// Abaqus element types. Their node orders equal ours: C3D4 and C3D8 are the usual right-handed
 /// orders, C3D10's mid-edge nodes are 1-2, 2-3, 3-1, 1-4, 2-4, 3-4 (VTK's order, ours), and
@@ -24,17 +29,26 @@ fn element_type(kind: CellKind) -> &'static str {
 /// Abaqus input:
 ///
 /// * `*HEADING` with a one-line title naming the units (mm).
-/// * `*NODE`: `<id>, x, y, z`, node id = index + 1.
+/// * `*NODE`: `<id>, x, y, z`, node id = index + 1, every real in at most 20 characters (the
+///   width CalculiX reads): the shortest text that parses back to the same `f64` when that fits,
+///   else the exponent form with as many digits as fit (at least 13 significant digits).
 /// * `*ELEMENT, TYPE=C3D4|C3D10|C3D8|C3D6` per (region, kind) pair in ascending region id
 ///   then kind order, element id = global cell number + 1 (as the MSH element tags and
 ///   `GlobalElementID`), elements in global order within a block; then one
 ///   `*ELSET, ELSET=<region name>` per region listing its element ids, 16 per line.
+/// * `*NSET, NSET=<face name>` per face tag id, ascending: the nodes of that tag's faces
+///   (mid-edge nodes included), ascending, 16 per line, for `*BOUNDARY` conditions.
 /// * `*SURFACE, NAME=<face name>, TYPE=ELEMENT` per face tag id, ascending, with one
 ///   `<element id>, S<n>` line per face in global face order: the face's owner cell and the
 ///   face number within it in Abaqus' numbering ([`super::cell_faces`] documents it). For an
 ///   interface face the owner is the cell of the inner region, so the surface's normal is the
-///   face's own (out of the inner region), as a `*TIE` or contact definition expects; the
-///   outer region's side is the same face of its neighbouring cell.
+///   face's own (out of the inner region), as a `*TIE` or contact definition expects.
+/// * For an interface tag (a tag with cells on both sides of its faces), right after
+///   `<face name>`: one `*SURFACE, NAME=<face name>_<region name>, TYPE=ELEMENT` per region on
+///   either side, ascending region id, listing each face on that region's cell (the owner, or
+///   the first cell in global order on the other side) in global face order. Each side's
+///   normal points out of its own elements, so `*DSLOAD` with a positive pressure on
+///   `lumen_wall_wall` pushes the wall outwards, and `lumen_wall_lumen` equals `lumen_wall`.
 ///
 /// No materials, sections or steps: the file is the mesh part of an analysis, to be
 /// `*INCLUDE`d.
@@ -45,7 +59,7 @@ fn element_type(kind: CellKind) -> &'static str {
 pub fn inp(m: &VolumeMesh, names: &Names) -> Result<String, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    let owners = owners_unchecked(m)?;
+    let sides = sides_unchecked(m)?;
     let mut out = String::with_capacity(256 + 72 * m.nodes.len() + 56 * m.cell_count());
 
     out.push_str("*HEADING\naneumesh volume mesh, units mm\n*NODE\n");
@@ -53,7 +67,7 @@ pub fn inp(m: &VolumeMesh, names: &Names) -> Result<String, VolumeError> {
         push_int(&mut out, i + 1);
         for x in p.to_array() {
             out.push_str(", ");
-            push_f64(&mut out, x);
+            push_f64_fit(&mut out, x, REAL_WIDTH);
         }
         out.push('\n');
     }
@@ -100,29 +114,95 @@ pub fn inp(m: &VolumeMesh, names: &Names) -> Result<String, VolumeError> {
             ids.extend(b.region.iter().enumerate().filter(|(_, &id)| id == region).map(|(i, _)| start + i + 1));
         }
         ids.sort_unstable();
-        // Abaqus reads at most 16 entries per data line.
-        for line in ids.chunks(16) {
-            for (i, id) in line.iter().enumerate() {
-                if i > 0 {
-                    out.push_str(", ");
-                }
-                push_int(&mut out, *id);
-            }
-            out.push('\n');
-        }
+        push_id_lines(&mut out, &ids);
     }
 
-    let face_ids: Vec<u32> = m.faces.iter().flat_map(|b| b.face_id.iter().copied()).collect();
+    // One node set per face tag: every node of its faces (mid-edge nodes of quadratic faces
+    // included), ascending, so that a deck can fix `wall_inlet` with *BOUNDARY.
     for id in m.face_ids() {
-        out.push_str("*SURFACE, NAME=");
+        out.push_str("*NSET, NSET=");
         out.push_str(&(names.face)(id));
+        out.push('\n');
+        let mut nodes: Vec<usize> = Vec::new();
+        for b in &m.faces {
+            for (f, _) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id).filter(|(_, &f)| f == id) {
+                nodes.extend(f.iter().map(|&v| v as usize + 1));
+            }
+        }
+        nodes.sort_unstable();
+        nodes.dedup();
+        push_id_lines(&mut out, &nodes);
+    }
+
+    // Surfaces: `<tag>` on the owners, and for an interface tag one `<tag>_<region>` per
+    // region on either side, on that region's cells.
+    let face_ids: Vec<u32> = m.faces.iter().flat_map(|b| b.face_id.iter().copied()).collect();
+    let cell_region: Vec<u32> = m.cells.iter().flat_map(|b| b.region.iter().copied()).collect();
+    let mut surfaces: Vec<(String, u32, Vec<FaceOwner>)> = Vec::new();
+    for id in m.face_ids() {
+        let mine: Vec<&(FaceOwner, Option<FaceOwner>)> =
+            sides.iter().zip(&face_ids).filter(|(_, &f)| f == id).map(|(s, _)| s).collect();
+        surfaces.push(((names.face)(id), id, mine.iter().map(|(o, _)| *o).collect()));
+        if mine.iter().all(|(_, other)| other.is_none()) {
+            continue; // a boundary tag: one side only
+        }
+        let region_of = |o: &FaceOwner| cell_region[o.cell as usize];
+        let regions: BTreeSet<u32> = mine
+            .iter()
+            .flat_map(|(o, other)| std::iter::once(region_of(o)).chain(other.map(|x| region_of(&x))))
+            .collect();
+        for r in regions {
+            let faces: Vec<FaceOwner> = mine
+                .iter()
+                .flat_map(|(o, other)| std::iter::once(*o).chain(*other))
+                .filter(|o| region_of(o) == r)
+                .collect();
+            surfaces.push((format!("{}_{}", (names.face)(id), (names.region)(r)), id, faces));
+        }
+    }
+    check_surface_names(&surfaces)?;
+    for (name, _, faces) in &surfaces {
+        out.push_str("*SURFACE, NAME=");
+        out.push_str(name);
         out.push_str(", TYPE=ELEMENT\n");
-        for (owner, _) in owners.iter().zip(&face_ids).filter(|(_, &f)| f == id) {
-            push_int(&mut out, owner.cell + 1);
+        for o in faces {
+            push_int(&mut out, o.cell + 1);
             out.push_str(", S");
-            push_int(&mut out, owner.side + 1);
+            push_int(&mut out, o.side + 1);
             out.push('\n');
         }
     }
     Ok(out)
+}
+
+/// Ids 16 per data line, the most Abaqus reads.
+fn push_id_lines(out: &mut String, ids: &[usize]) {
+    for line in ids.chunks(16) {
+        for (i, id) in line.iter().enumerate() {
+            if i > 0 {
+                out.push_str(", ");
+            }
+            push_int(out, *id);
+        }
+        out.push('\n');
+    }
+}
+
+/// The composed names `<tag>_<region>` must be plain names too, and no two surfaces may share
+/// a name ignoring case (a face tag named like another's side surface).
+fn check_surface_names(surfaces: &[(String, u32, Vec<FaceOwner>)]) -> Result<(), VolumeError> {
+    let mut seen: Vec<(String, u32)> = Vec::with_capacity(surfaces.len());
+    for (name, id, _) in surfaces {
+        if !is_plain_name(name) {
+            return Err(VolumeError::BadName { what: "surface", id: *id, name: name.clone() });
+        }
+        seen.push((name.to_ascii_lowercase(), *id));
+    }
+    seen.sort();
+    for w in seen.windows(2) {
+        if w[0].0 == w[1].0 {
+            return Err(VolumeError::DuplicateName { what: "surface", ids: (w[0].1, w[1].1), name: w[1].0.clone() });
+        }
+    }
+    Ok(())
 }

@@ -256,7 +256,7 @@ pub(crate) fn check_structure(m: &VolumeMesh) -> Result<(), VolumeError> {
 
 /// A name every target format accepts as it is: Abaqus labels (at most 80 characters, starting
 /// with a letter, no commas or spaces) and Gmsh's quoted physical names (no quotes).
-fn is_plain_name(name: &str) -> bool {
+pub(crate) fn is_plain_name(name: &str) -> bool {
     let b = name.as_bytes();
     !b.is_empty()
         && b.len() <= 80

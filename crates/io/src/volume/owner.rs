@@ -73,6 +73,14 @@ fn cyclic_match(a: &[u32], b: &[u32]) -> Option<bool> {
 
 /// Requires [`check_structure`] to have passed (node indices in range, counts fit `u32`).
 pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeError> {
+    Ok(sides_unchecked(m)?.into_iter().map(|(owner, _)| owner).collect())
+}
+
+/// Both sides of every tagged face, in global face order: the owner, and the first cell (in
+/// global order) on the side the normal points to with its local face, `None` for a boundary
+/// face. The other side's face is the same face with the reverse orientation. Requires
+/// [`check_structure`] to have passed.
+pub(crate) fn sides_unchecked(m: &VolumeMesh) -> Result<Vec<(FaceOwner, Option<FaceOwner>)>, VolumeError> {
     // Step 1: corners and keys of the tagged faces.
     let mut corners: Vec<Corners> = Vec::with_capacity(m.face_count());
     let mut face_ids: Vec<u32> = Vec::with_capacity(m.face_count());
@@ -96,7 +104,7 @@ pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeE
 
     // Step 2 and 3: match the faces of every cell.
     let mut same: Vec<Option<FaceOwner>> = vec![None; corners.len()];
-    let mut opposite: Vec<Option<u32>> = vec![None; corners.len()];
+    let mut opposite: Vec<Option<FaceOwner>> = vec![None; corners.len()];
     let mut cell = 0u32;
     for b in &m.cells {
         let table = cell_faces(b.kind);
@@ -116,7 +124,9 @@ pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeE
                     let n = local.len();
                     match cyclic_match(&corners[f][..n], &cyc[..n]) {
                         Some(true) if same[f].is_none() => same[f] = Some(FaceOwner { cell, side: side as u8 }),
-                        Some(false) if opposite[f].is_none() => opposite[f] = Some(cell),
+                        Some(false) if opposite[f].is_none() => {
+                            opposite[f] = Some(FaceOwner { cell, side: side as u8 })
+                        }
                         _ => {}
                     }
                 }
@@ -128,14 +138,15 @@ pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeE
     same.into_iter()
         .enumerate()
         .map(|(face, owner)| {
-            owner.ok_or_else(|| match opposite[face] {
-                Some(cell) => VolumeError::FaceInward { face, face_id: face_ids[face], cell: cell as usize },
+            let owner = owner.ok_or_else(|| match opposite[face] {
+                Some(o) => VolumeError::FaceInward { face, face_id: face_ids[face], cell: o.cell as usize },
                 None => VolumeError::FaceNotOnCell {
                     face,
                     face_id: face_ids[face],
                     corners: corners[face].iter().copied().filter(|&v| v != NONE).collect(),
                 },
-            })
+            })?;
+            Ok((owner, opposite[face]))
         })
         .collect()
 }
