@@ -101,6 +101,9 @@ pub(crate) fn options(a: &mut Vec<String>, o: &Options) {
     push_flag(a, "binary", o.binary);
     push_flag(a, "stl_ascii", o.stl_ascii);
     push_flag(a, "vtp_binary", o.vtp_binary);
+    if o.inp_hex_type != d.inp_hex_type {
+        push(a, "inp_hex_type", o.inp_hex_type.name());
+    }
     if o.edge_length != d.edge_length {
         push(a, "edge_length", o.edge_length);
     }

@@ -509,7 +509,7 @@ fn add_volume(
         let (name, bytes) = match f {
             Format::Msh => ("mesh.msh", aneumesh_io::volume::msh41(vm, &names, o.binary)),
             Format::Msh22 => ("mesh_v22.msh", aneumesh_io::volume::msh22(vm, &names, o.binary)),
-            Format::Inp => ("mesh.inp", aneumesh_io::volume::inp(vm, &names).map(String::into_bytes)),
+            Format::Inp => ("mesh.inp", aneumesh_io::volume::inp(vm, &names, o.inp_hex_type).map(String::into_bytes)),
             Format::Vtk => ("mesh.vtk", aneumesh_io::volume::vtk_volume(vm, o.binary)),
             Format::Vtu => {
                 let vtu = aneumesh_io::volume::vtu(vm, o.binary).map_err(|e| writing("mesh.vtu")(&e))?;

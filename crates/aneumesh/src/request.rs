@@ -11,6 +11,7 @@
 
 use crate::names::{serde_formats, serde_named, serde_named_opt};
 use crate::{Error, Result};
+pub use aneumesh_io::volume::InpHexType;
 pub use aneumesh_io::Format;
 use centerline::FrameMode;
 use serde::{Deserialize, Serialize};
@@ -335,6 +336,8 @@ pub struct Options {
     pub binary: bool,
     pub stl_ascii: bool,
     pub vtp_binary: bool,
+    #[serde(with = "serde_named")]
+    pub inp_hex_type: InpHexType,
     pub edge_length: f64,
     pub segments: Option<usize>,
     pub chord_tol: Option<f64>,
@@ -362,6 +365,7 @@ impl Default for Options {
             binary: false,
             stl_ascii: false,
             vtp_binary: false,
+            inp_hex_type: InpHexType::C3d8i,
             edge_length: 1.0,
             segments: None,
             chord_tol: None,

@@ -1,7 +1,8 @@
 //! Command-line arguments. Every length is in millimetres.
 
 use aneumesh::{
-    Element, Error, Format, FrameMode, Interp, ModelRequest, Named, Options, ProfileAxis, RegionSet, Request,
+    Element, Error, Format, FrameMode, InpHexType, Interp, ModelRequest, Named, Options, ProfileAxis, RegionSet,
+    Request,
 };
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
@@ -331,6 +332,10 @@ pub struct Common {
     /// Binary (base64) VTP arrays instead of ASCII.
     #[arg(long)]
     pub vtp_binary: bool,
+    /// Abaqus element type of hexahedra in mesh.inp: incompatible modes (no volumetric locking
+    /// of a nearly incompressible wall), reduced integration, or the full-integration brick.
+    #[arg(long, value_parser = choice::<InpHexType>(), default_value = "C3D8I")]
+    pub inp_hex_type: InpHexType,
     /// Target edge length along and around the vessel [mm].
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub edge_length: f64,
@@ -535,6 +540,7 @@ fn options(c: &Common) -> Options {
         binary: c.binary,
         stl_ascii: c.stl_ascii,
         vtp_binary: c.vtp_binary,
+        inp_hex_type: c.inp_hex_type,
         edge_length: c.edge_length,
         segments: c.segments,
         chord_tol: c.chord_tol,
@@ -584,6 +590,7 @@ mod tests {
             binary: true,
             stl_ascii: true,
             vtp_binary: true,
+            inp_hex_type: InpHexType::C3d8r,
             edge_length: 0.1 + 0.2,
             segments: Some(48),
             chord_tol: Some(1e-3),

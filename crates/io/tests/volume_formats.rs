@@ -8,6 +8,7 @@ mod fixtures;
 
 use aneumesh_core::{CellKind, DVec3, FaceKind, VolumeMesh};
 use aneumesh_io::default_face_name;
+use aneumesh_io::volume::InpHexType;
 use aneumesh_io::volume::{
     default_region_name, face_owners, face_vtp, face_vtps, inp, msh22, msh41, validate, vtk_volume, vtu, Names,
     VolumeError,
@@ -971,7 +972,7 @@ fn abaqus_type(kind: CellKind) -> &'static str {
     match kind {
         CellKind::Tet4 => "C3D4",
         CellKind::Tet10 => "C3D10",
-        CellKind::Hex8 => "C3D8",
+        CellKind::Hex8 => "C3D8I", // the default InpHexType
         CellKind::Wedge6 => "C3D6",
     }
 }
@@ -979,7 +980,7 @@ fn abaqus_type(kind: CellKind) -> &'static str {
 #[test]
 fn inp_reads_back_with_correct_surfaces() {
     for (name, m) in fixtures() {
-        let f = read_inp(&inp(&m, &NAMES).unwrap());
+        let f = read_inp(&inp(&m, &NAMES, InpHexType::default()).unwrap());
         assert_eq!(f.heading.len(), 1);
         assert!(f.heading[0].contains("mm"));
         assert_eq!(f.nodes.len(), m.nodes.len());
@@ -1016,7 +1017,7 @@ fn inp_reads_back_with_correct_surfaces() {
         assert!(seen.iter().all(|&s| s));
         if name == "hex_wedge" {
             let b: Vec<(&str, &str)> = blocks.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
-            assert_eq!(b, [("lumen", "C3D8"), ("intima", "C3D6")]);
+            assert_eq!(b, [("lumen", "C3D8I"), ("intima", "C3D6")]);
         }
         if name == "cube_tets" {
             let sizes: Vec<usize> = f.elements.iter().map(|e| e.2.len()).collect();
@@ -1096,11 +1097,26 @@ fn inp_reads_back_with_correct_surfaces() {
 }
 
 #[test]
+fn inp_hex_type_names_the_hexahedra_only() {
+    use aneumesh_core::Named;
+    let m = hex_wedge();
+    for (name, hex) in InpHexType::NAMES {
+        let text = inp(&m, &NAMES, *hex).unwrap();
+        let types: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("*ELEMENT, TYPE=")).collect();
+        assert_eq!(types, [*name, "C3D6"]);
+        // Nothing else changes: C3D8I and C3D8R share C3D8's nodes and faces.
+        let c3d8 = inp(&m, &NAMES, InpHexType::C3d8).unwrap();
+        assert_eq!(text.replace(&format!("TYPE={name}\n"), "TYPE=C3D8\n"), c3d8);
+    }
+    assert_eq!(InpHexType::default().name(), "C3D8I");
+}
+
+#[test]
 fn writers_refuse_a_face_that_is_not_on_the_mesh() {
     let mut m = cube_tets();
     // Corners 0, 3 and 5 of the box: no tet has all three.
     m.faces[0].conn[..3].copy_from_slice(&[0, 3, 5]);
-    for e in [inp(&m, &NAMES).err(), face_vtp(&m, 1, false).err(), face_vtps(&m, true).err()] {
+    for e in [inp(&m, &NAMES, InpHexType::default()).err(), face_vtp(&m, 1, false).err(), face_vtps(&m, true).err()] {
         let e = e.expect("refused");
         assert!(matches!(e, VolumeError::FaceNotOnCell { .. }));
         assert!(e.to_string().contains("is not a face of any cell"), "{e}");
@@ -1114,7 +1130,7 @@ fn msh_refuses_names_readers_would_split() {
     for e in [
         msh41(&cube_tets(), &names, false).err(),
         msh22(&cube_tets(), &names, true).err(),
-        inp(&cube_tets(), &names).err(),
+        inp(&cube_tets(), &names, InpHexType::default()).err(),
     ] {
         assert!(e.expect("refused").to_string().contains("names must be 1 to 80"));
     }
@@ -1133,7 +1149,7 @@ fn every_volume_writer_refuses_a_broken_mesh() {
         structural(face_vtp(&m, 1, binary).err());
         structural(face_vtps(&m, binary).err());
     }
-    structural(inp(&m, &NAMES).err());
+    structural(inp(&m, &NAMES, InpHexType::default()).err());
     let mut m = cube_tets();
     m.nodes[0].x = f64::NAN;
     assert_eq!(vtu(&m, false).err(), Some(VolumeError::NonFinite { node: 0 }));
@@ -1280,7 +1296,7 @@ fn every_writer_is_deterministic() {
             assert_eq!(vtk_volume(&m, binary).unwrap(), vtk_volume(&m2, binary).unwrap());
             assert_eq!(face_vtps(&m, binary).unwrap(), face_vtps(&m2, binary).unwrap());
         }
-        assert_eq!(inp(&m, &NAMES).unwrap(), inp(&m2, &NAMES).unwrap());
+        assert_eq!(inp(&m, &NAMES, InpHexType::default()).unwrap(), inp(&m2, &NAMES, InpHexType::default()).unwrap());
     }
     // A pinned ASCII MSH 4.1 header: a format change must be deliberate.
     let text = String::from_utf8(msh41(&cube_tets(), &NAMES, false).unwrap()).unwrap();

@@ -13,15 +13,44 @@ use std::collections::BTreeSet;
 /// for 0.1 <= |x| < 1e17, else the exponent form with as many digits as fit).
 const REAL_WIDTH: usize = 20;
 
+/// The Abaqus element type of hexahedra (`--inp-hex-type`). Tetrahedra and wedges have one
+/// type each (C3D4, C3D10, C3D6).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum InpHexType {
+    /// Incompatible modes (the default): full integration plus internal bending modes, free of
+    /// the shear and volumetric locking of C3D8 in a nearly incompressible wall (nu = 0.45,
+    /// where C3D8's nodal hoop stress is 1.6x and 0.43x Lame's at the inner and outer surface).
+    #[default]
+    C3d8i,
+    /// Reduced integration (one point, hourglass control): cheap, no locking, needs a few
+    /// elements through the thickness.
+    C3d8r,
+    /// Full integration, the plain trilinear brick: locks for nu near 0.5.
+    C3d8,
+}
+
+impl aneumesh_core::Named for InpHexType {
+    const FIELD: &'static str = "inp_hex_type";
+    const NAMES: &'static [(&'static str, Self)] =
+        &[("C3D8I", InpHexType::C3d8i), ("C3D8R", InpHexType::C3d8r), ("C3D8", InpHexType::C3d8)];
+}
+
+impl std::fmt::Display for InpHexType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(aneumesh_core::Named::name(*self))
+    }
+}
+
 /// Abaqus element types. Their node orders equal ours: C3D4 and C3D8 are the usual right-handed
 /// orders, C3D10's mid-edge nodes are 1-2, 2-3, 3-1, 1-4, 2-4, 3-4 (VTK's order, ours), and
 /// C3D6's triangle 1-2-3 is counter-clockwise seen from 4-5-6 (Gmsh's prism, ours; VTK's wedge
 /// is the one that differs).
-fn element_type(kind: CellKind) -> &'static str {
+/// C3D8I and C3D8R have C3D8's nodes and faces.
+fn element_type(kind: CellKind, hex: InpHexType) -> &'static str {
     match kind {
         CellKind::Tet4 => "C3D4",
         CellKind::Tet10 => "C3D10",
-        CellKind::Hex8 => "C3D8",
+        CellKind::Hex8 => aneumesh_core::Named::name(hex),
         CellKind::Wedge6 => "C3D6",
     }
 }
@@ -32,9 +61,10 @@ fn element_type(kind: CellKind) -> &'static str {
 /// * `*NODE`: `<id>, x, y, z`, node id = index + 1, every real in at most 20 characters (the
 ///   width CalculiX reads): the shortest text that parses back to the same `f64` when that fits,
 ///   else the exponent form with as many digits as fit (at least 13 significant digits).
-/// * `*ELEMENT, TYPE=C3D4|C3D10|C3D8|C3D6` per (region, kind) pair in ascending region id
+/// * `*ELEMENT, TYPE=C3D4|C3D10|<hex>|C3D6` per (region, kind) pair in ascending region id
 ///   then kind order, element id = global cell number + 1 (as the MSH element tags and
-///   `GlobalElementID`), elements in global order within a block; then one
+///   `GlobalElementID`), elements in global order within a block, `<hex>` the [`InpHexType`]
+///   (C3D8I by default); then one
 ///   `*ELSET, ELSET=<region name>` per region listing its element ids, 16 per line.
 /// * `*NSET, NSET=<face name>` per face tag id, ascending: the nodes of that tag's faces
 ///   (mid-edge nodes included), ascending, 16 per line, for `*BOUNDARY` conditions.
@@ -56,7 +86,7 @@ fn element_type(kind: CellKind) -> &'static str {
 /// # Errors
 ///
 /// What [`super::validate`] finds.
-pub fn inp(m: &VolumeMesh, names: &Names) -> Result<String, VolumeError> {
+pub fn inp(m: &VolumeMesh, names: &Names, hex: InpHexType) -> Result<String, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
     let sides = sides_unchecked(m)?;
@@ -86,7 +116,7 @@ pub fn inp(m: &VolumeMesh, names: &Names) -> Result<String, VolumeError> {
     // of global element ids means the same to all of them.
     for &(region, kind) in &groups {
         out.push_str("*ELEMENT, TYPE=");
-        out.push_str(element_type(kind));
+        out.push_str(element_type(kind, hex));
         out.push('\n');
         for (b, &start) in m.cells.iter().zip(&starts).filter(|(b, _)| b.kind == kind) {
             for (i, (c, &id)) in b.conn.chunks_exact(kind.nodes()).zip(&b.region).enumerate() {

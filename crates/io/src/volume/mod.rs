@@ -41,7 +41,7 @@ mod msh;
 mod owner;
 mod vtk;
 
-pub use inp::inp;
+pub use inp::{inp, InpHexType};
 pub use msh::{msh22, msh41};
 pub use owner::{cell_faces, face_owners, FaceOwner};
 pub use vtk::{face_vtp, face_vtps, vtk_volume, vtu};

@@ -484,7 +484,8 @@ def sections(config: Union[PathLike, Dict[str, Any]], **options: Any) -> Model:
             ``formats`` (list: ``stl``, ``obj``, ``vtk``, ``vtp``; with a volume ``msh``,
             ``msh22``, ``vtu``, ``inp``), ``volume`` (``tet4``, ``tet10``, ``hex8``),
             ``wall_layers``, ``ilt_layers``, ``bl_first_height``, ``bl_growth``, ``bl_count``,
-            ``binary``, ``stl_ascii``, ``vtp_binary``, ``edge_length``, ``segments``,
+            ``binary``, ``stl_ascii``, ``vtp_binary``, ``inp_hex_type`` (``C3D8I``, ``C3D8R``,
+            ``C3D8``), ``edge_length``, ``segments``,
             ``chord_tol``, ``extend_inlet``, ``extend_outlet``, ``ilt_cutoff``, ``interp``,
             ``threads``, ``preview``, ``preview_title``.
 
