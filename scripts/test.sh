@@ -7,7 +7,8 @@
 #   3. the release binary target/release/aneumesh;
 #   4. the Rust tests of every crate (doc tests included);
 #   5. the black-box validation suite tests/validate, which drives that binary and checks its
-#      files with manifold3d, TetGen, fTetWild, meshio and VTK;
+#      files with manifold3d, TetGen, fTetWild, meshio, VTK and CalculiX (ccx; installed with
+#      apt-get install calculix-ccx when missing);
 #   6. the Python package crates/python, built from source into .venv by pip (maturin), and its
 #      tests tests/python, which compare it with that binary.
 #
@@ -41,6 +42,18 @@ cargo build --release -p aneumesh-cli
 # real models, run many times faster.
 step "cargo test --workspace --release"
 cargo test --workspace --release
+
+step "CalculiX (ccx) for tests/validate/test_ccx.py"
+if ! command -v ccx >/dev/null 2>&1; then
+    if command -v apt-get >/dev/null 2>&1; then
+        sudo=""
+        if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+        export DEBIAN_FRONTEND=noninteractive
+        $sudo apt-get install -y -qq calculix-ccx >/dev/null 2>&1 \
+            || { $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq calculix-ccx >/dev/null; }
+    fi
+    command -v ccx >/dev/null 2>&1 || { echo "ccx not found and calculix-ccx could not be installed" >&2; exit 1; }
+fi
 
 step "validation suite (tests/validate)"
 export ANEUMESH_BIN="$root/target/release/aneumesh"

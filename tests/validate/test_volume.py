@@ -169,6 +169,8 @@ ABAQUS_FACES = {
     "C3D6": [(1, 2, 3), (4, 6, 5), (1, 4, 5, 2), (2, 5, 6, 3), (3, 6, 4, 1)],
 }
 ABAQUS_FACES["C3D10"] = ABAQUS_FACES["C3D4"]
+# --inp-hex-type: C3D8I (the default) and C3D8R have C3D8's nodes and faces.
+ABAQUS_FACES["C3D8I"] = ABAQUS_FACES["C3D8R"] = ABAQUS_FACES["C3D8"]
 
 
 def read_inp(path):
@@ -207,7 +209,7 @@ def read_inp(path):
             nodes[int(vals[0])] = [float(v) for v in vals[1:4]]
         elif section == "*ELEMENT":
             pending += vals
-            n = {"C3D4": 4, "C3D10": 10, "C3D8": 8, "C3D6": 6}[etype]
+            n = {"C3D4": 4, "C3D10": 10, "C3D8": 8, "C3D8I": 8, "C3D8R": 8, "C3D6": 6}[etype]
             if len(pending) >= n + 1:
                 elems[int(pending[0])] = (etype, [int(v) for v in pending[1:n + 1]])
                 if elset is not None:
@@ -235,17 +237,30 @@ def test_abaqus_surfaces_are_the_tagged_faces(volume_cases, name):
     perm = match_points(pts, case.vtu.points)
     assert len(elems) == case.vm["cells"]
     vtp = faces_of_vtps(case)
-    assert set(surfaces) == {case.face_name(f) for f in case.vm["face_ids"]}, sorted(surfaces)
+    # One surface per tag, and per side of an interface `<tag>_<region>` on that region's
+    # elements (an interface tag's faces have cells of two regions).
+    region_of = {e: r for r, es in elsets.items() for e in es}
+    sides = {}
     for fid in case.vm["face_ids"]:
+        tag = case.face_name(fid)
+        others = [n for n in surfaces if n.startswith(tag + "_") and n[len(tag) + 1:] in elsets]
+        for n in others:
+            sides[n] = (fid, n[len(tag) + 1:])
+    assert set(surfaces) == {case.face_name(f) for f in case.vm["face_ids"]} | set(sides), sorted(surfaces)
+    interfaces = {fid for fid, _ in sides.values()}
+    assert interfaces == set(case.vm["face_ids"]) & set(INTERFACE_FACE_IDS), sorted(sides)
+    for name, (fid, region) in sides.items():
+        assert {region_of[e] for e, _ in surfaces[name]} == {region}, name
+    for name, (fid, region) in list(sides.items()) + [(case.face_name(f), (f, None)) for f in case.vm["face_ids"]]:
         rows = []
-        for eid, k in surfaces[case.face_name(fid)]:
+        for eid, k in surfaces[name]:
             etype, conn = elems[eid]
             face = [perm[conn[i - 1] - 1] for i in ABAQUS_FACES[etype][k - 1]]
             rows.append(face + [-1] * (4 - len(face)))
         mine = sorted_rows(face_key_rows(np.array(rows, dtype=np.int64)))
         theirs = sorted_rows(face_key_rows(vtp[fid]))
         assert np.array_equal(mine, theirs), \
-            f"*SURFACE {case.face_name(fid)}: {len(mine)} faces, not the VTP's {len(theirs)}"
+            f"*SURFACE {name}: {len(mine)} faces, not the VTP's {len(theirs)}"
 
 
 # --------------------------------------------------------------------------------------------
