@@ -742,13 +742,21 @@ def volume_cases(tmp_path_factory) -> VolumeCaseStore:
     return VolumeCaseStore(tmp_path_factory)
 
 
-def match_points(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def match_points(a: np.ndarray, b: np.ndarray, approx: bool = False) -> np.ndarray:
     """perm with a[i] == b[perm[i]] exactly, for two lists of the same distinct points (as two
-    files number the same nodes); asserts that they are the same set."""
+    files number the same nodes); asserts that they are the same set. `approx` for Abaqus INP,
+    whose 20-character reals keep 13 or more digits where the shortest round trip is longer
+    (rounding noise about zero): points are then ordered on a 1e-9 mm grid and must agree to
+    1e-12 relative to the coordinate (or 1e-12 mm)."""
     assert a.shape == b.shape, (a.shape, b.shape)
-    oa = np.lexsort(a.T[::-1])
-    ob = np.lexsort(b.T[::-1])
-    assert np.array_equal(a[oa], b[ob]), "the two files do not hold the same node positions"
+    ka, kb = (np.round(a, 9), np.round(b, 9)) if approx else (a, b)
+    oa = np.lexsort(ka.T[::-1])
+    ob = np.lexsort(kb.T[::-1])
+    if approx:
+        gap = np.abs(a[oa] - b[ob]) / np.maximum(1.0, np.abs(b[ob]))
+        assert gap.max(initial=0.0) <= 1e-12, "the two files do not hold the same node positions"
+    else:
+        assert np.array_equal(a[oa], b[ob]), "the two files do not hold the same node positions"
     sb = b[ob]
     assert not np.any(np.all(sb[1:] == sb[:-1], axis=1)), "two nodes at the same position"
     perm = np.empty(len(a), dtype=np.int64)

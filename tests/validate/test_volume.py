@@ -131,7 +131,7 @@ def test_meshio_reads_volume_file(volume_cases, name, filename):
     # The same mesh as mesh.vtu: the same node positions, and, through them, the same cells
     # with the same node order (in VTK's convention) and the same region.
     ref = case.vtu
-    perm = match_points(data.points, ref.points)
+    perm = match_points(data.points, ref.points, approx=filename == "mesh.inp")
     for kind, c in data.cells.items():
         r = ref.cells[kind]
         mine = sorted_rows(np.column_stack([perm[c.conn], c.region]))
@@ -234,7 +234,7 @@ def test_abaqus_surfaces_are_the_tagged_faces(volume_cases, name):
     ids = np.array(sorted(nodes))
     assert np.array_equal(ids, np.arange(1, len(ids) + 1)), "*NODE ids are not 1..n"
     pts = np.array([nodes[i] for i in ids.tolist()])
-    perm = match_points(pts, case.vtu.points)
+    perm = match_points(pts, case.vtu.points, approx=True)
     assert len(elems) == case.vm["cells"]
     vtp = faces_of_vtps(case)
     # One surface per tag, and per side of an interface `<tag>_<region>` on that region's
@@ -259,8 +259,18 @@ def test_abaqus_surfaces_are_the_tagged_faces(volume_cases, name):
             rows.append(face + [-1] * (4 - len(face)))
         mine = sorted_rows(face_key_rows(np.array(rows, dtype=np.int64)))
         theirs = sorted_rows(face_key_rows(vtp[fid]))
-        assert np.array_equal(mine, theirs), \
-            f"*SURFACE {name}: {len(mine)} faces, not the VTP's {len(theirs)}"
+        if region is None:
+            assert np.array_equal(mine, theirs), \
+                f"*SURFACE {name}: {len(mine)} faces, not the VTP's {len(theirs)}"
+        else:
+            # A side is the part of the tag on one region (lumen_wall's outer side is ilt where
+            # there is thrombus, intima elsewhere).
+            have = {tuple(r) for r in theirs.tolist()}
+            assert all(tuple(r) in have for r in mine.tolist()), f"*SURFACE {name}: faces not of the tag"
+    for fid in interfaces:
+        tag = case.face_name(fid)
+        lines = sum(len(surfaces[n]) for n, (f, _) in sides.items() if f == fid)
+        assert lines == 2 * len(surfaces[tag]), f"{tag}: the sides do not cover both sides of every face"
 
 
 # --------------------------------------------------------------------------------------------

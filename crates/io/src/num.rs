@@ -124,6 +124,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::excessive_precision)] // the literal the brief gives, as typed
     fn fits_twenty_characters() {
         // Shortest round trip where it fits, bit exact.
         for (x, text) in [
