@@ -8,6 +8,7 @@ mod fixtures;
 
 use aneumesh_core::{CellKind, DVec3, FaceKind, VolumeMesh};
 use aneumesh_io::default_face_name;
+use aneumesh_io::volume::InpHexType;
 use aneumesh_io::volume::{
     default_region_name, face_owners, face_vtp, face_vtps, inp, msh22, msh41, validate, vtk_volume, vtu, Names,
     VolumeError,
@@ -873,6 +874,8 @@ struct Inp {
     surfaces: Vec<(String, Vec<(u64, usize)>)>,
     /// (ELSET, [element id])
     elsets: Vec<(String, Vec<u64>)>,
+    /// (NSET, [node id])
+    nsets: Vec<(String, Vec<u64>)>,
 }
 
 fn keyword_params(line: &str) -> (String, BTreeMap<String, String>) {
@@ -888,7 +891,8 @@ fn keyword_params(line: &str) -> (String, BTreeMap<String, String>) {
 }
 
 fn read_inp(text: &str) -> Inp {
-    let mut inp = Inp { heading: vec![], nodes: vec![], elements: vec![], surfaces: vec![], elsets: vec![] };
+    let mut inp =
+        Inp { heading: vec![], nodes: vec![], elements: vec![], surfaces: vec![], elsets: vec![], nsets: vec![] };
     let mut current = String::new();
     for line in text.lines() {
         assert!(line.len() <= 256, "Abaqus lines are at most 256 characters");
@@ -905,6 +909,10 @@ fn read_inp(text: &str) -> Inp {
                     assert_eq!(p.len(), 1);
                     inp.elsets.push((p["ELSET"].clone(), vec![]));
                 }
+                "*NSET" => {
+                    assert_eq!(p.len(), 1);
+                    inp.nsets.push((p["NSET"].clone(), vec![]));
+                }
                 "*SURFACE" => {
                     assert_eq!(p["TYPE"], "ELEMENT");
                     inp.surfaces.push((p["NAME"].clone(), vec![]));
@@ -919,6 +927,7 @@ fn read_inp(text: &str) -> Inp {
             "*HEADING" => inp.heading.push(line.to_string()),
             "*NODE" => {
                 assert_eq!(w.len(), 4);
+                assert!(w[1..].iter().all(|x| x.len() <= 20), "CalculiX reads 20 characters per real: {line}");
                 inp.nodes.push((w[0].parse().unwrap(), [1, 2, 3].map(|i| w[i].parse().unwrap())));
             }
             "*ELEMENT" => {
@@ -930,6 +939,11 @@ fn read_inp(text: &str) -> Inp {
                 assert!(w.len() <= 16, "at most 16 entries per data line");
                 let ids = w.iter().map(|x| x.parse::<u64>().unwrap());
                 inp.elsets.last_mut().unwrap().1.extend(ids);
+            }
+            "*NSET" => {
+                assert!(w.len() <= 16, "at most 16 entries per data line");
+                let ids = w.iter().map(|x| x.parse::<u64>().unwrap());
+                inp.nsets.last_mut().unwrap().1.extend(ids);
             }
             "*SURFACE" => {
                 assert_eq!(w.len(), 2);
@@ -958,7 +972,7 @@ fn abaqus_type(kind: CellKind) -> &'static str {
     match kind {
         CellKind::Tet4 => "C3D4",
         CellKind::Tet10 => "C3D10",
-        CellKind::Hex8 => "C3D8",
+        CellKind::Hex8 => "C3D8I", // the default InpHexType
         CellKind::Wedge6 => "C3D6",
     }
 }
@@ -966,7 +980,7 @@ fn abaqus_type(kind: CellKind) -> &'static str {
 #[test]
 fn inp_reads_back_with_correct_surfaces() {
     for (name, m) in fixtures() {
-        let f = read_inp(&inp(&m, &NAMES).unwrap());
+        let f = read_inp(&inp(&m, &NAMES, InpHexType::default()).unwrap());
         assert_eq!(f.heading.len(), 1);
         assert!(f.heading[0].contains("mm"));
         assert_eq!(f.nodes.len(), m.nodes.len());
@@ -1003,20 +1017,66 @@ fn inp_reads_back_with_correct_surfaces() {
         assert!(seen.iter().all(|&s| s));
         if name == "hex_wedge" {
             let b: Vec<(&str, &str)> = blocks.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
-            assert_eq!(b, [("lumen", "C3D8"), ("intima", "C3D6")]);
+            assert_eq!(b, [("lumen", "C3D8I"), ("intima", "C3D6")]);
         }
         if name == "cube_tets" {
             let sizes: Vec<usize> = f.elements.iter().map(|e| e.2.len()).collect();
             assert_eq!(sizes, [3, 3]);
         }
 
+        // Node sets: one per face id, ascending, named as the tag: the nodes of its faces.
+        let faces = global_faces(&m);
+        let ids = m.face_ids();
+        assert_eq!(f.nsets.len(), ids.len());
+        for ((sname, nodes), id) in f.nsets.iter().zip(&ids) {
+            assert_eq!(sname, &default_face_name(*id));
+            let mut want: Vec<u64> =
+                faces.iter().filter(|x| x.1 == *id).flat_map(|x| x.2.iter().map(|&v| v as u64 + 1)).collect();
+            want.sort_unstable();
+            want.dedup();
+            assert_eq!(nodes, &want, "{name}: NSET {sname}");
+        }
+
         // Surfaces: one per face id, ascending; line k is the k-th face of that id, named by
         // an element and an Abaqus face number whose node set is the face's corners, on the
         // side the face normal points away from.
-        let faces = global_faces(&m);
-        let ids = m.face_ids();
-        assert_eq!(f.surfaces.len(), ids.len());
-        for ((sname, lines), id) in f.surfaces.iter().zip(&ids) {
+        let region_names: Vec<String> = m.region_ids().into_iter().map(default_region_name).collect();
+        let (own, by_side): (Vec<_>, Vec<_>) =
+            f.surfaces.iter().partition(|(n, _)| ids.iter().any(|&id| default_face_name(id) == *n));
+        assert_eq!(own.len(), ids.len());
+        // Side surfaces `<tag>_<region>` of interfaces: each face of the tag on that region's
+        // element, its normal pointing out of that element.
+        let mut interfaces = 0;
+        for (sname, lines) in &by_side {
+            let (id, region) = ids
+                .iter()
+                .find_map(|&id| {
+                    let rest = sname.strip_prefix(&format!("{}_", default_face_name(id)))?;
+                    let r = m.region_ids().into_iter().find(|&r| default_region_name(r) == rest)?;
+                    Some((id, r))
+                })
+                .unwrap_or_else(|| panic!("{name}: surface {sname} is neither a tag nor <tag>_<region>"));
+            assert!(region_names.contains(&default_region_name(region)));
+            let mine: Vec<_> = faces.iter().filter(|x| x.1 == id).collect();
+            assert_eq!(lines.len(), mine.len(), "{name}: {sname} covers the interface");
+            for ((el, side), (kind, _, nodes)) in lines.iter().zip(mine) {
+                let (ckind, r, cnodes) = &cells[*el as usize - 1];
+                assert_eq!(*r, region, "{name}: {sname} on another region's element");
+                let table = abaqus_faces(*ckind);
+                let set: Vec<u32> = table[side - 1].iter().map(|&i| cnodes[i - 1]).collect();
+                let corners = face_corners(*kind, nodes);
+                assert_eq!(sorted(set.clone()), sorted(corners.clone()), "{name}: {el}, S{side}");
+                // Abaqus lists its faces with the normal into the element: reversed, outward.
+                let mut outward: Vec<u32> = set.clone();
+                outward.reverse();
+                assert!(points_away_from(&m, &outward, *ckind, cnodes), "{name}: {sname} {el} S{side}");
+            }
+            interfaces += 1;
+        }
+        if name == "cube_tets" || name == "hex_wedge" {
+            assert!(interfaces >= 2, "{name}: an interface has a surface per side");
+        }
+        for ((sname, lines), id) in own.iter().zip(&ids) {
             assert_eq!(sname, &default_face_name(*id));
             let mine: Vec<_> = faces.iter().filter(|x| x.1 == *id).collect();
             assert_eq!(lines.len(), mine.len());
@@ -1037,11 +1097,26 @@ fn inp_reads_back_with_correct_surfaces() {
 }
 
 #[test]
+fn inp_hex_type_names_the_hexahedra_only() {
+    use aneumesh_core::Named;
+    let m = hex_wedge();
+    for (name, hex) in InpHexType::NAMES {
+        let text = inp(&m, &NAMES, *hex).unwrap();
+        let types: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("*ELEMENT, TYPE=")).collect();
+        assert_eq!(types, [*name, "C3D6"]);
+        // Nothing else changes: C3D8I and C3D8R share C3D8's nodes and faces.
+        let c3d8 = inp(&m, &NAMES, InpHexType::C3d8).unwrap();
+        assert_eq!(text.replace(&format!("TYPE={name}\n"), "TYPE=C3D8\n"), c3d8);
+    }
+    assert_eq!(InpHexType::default().name(), "C3D8I");
+}
+
+#[test]
 fn writers_refuse_a_face_that_is_not_on_the_mesh() {
     let mut m = cube_tets();
     // Corners 0, 3 and 5 of the box: no tet has all three.
     m.faces[0].conn[..3].copy_from_slice(&[0, 3, 5]);
-    for e in [inp(&m, &NAMES).err(), face_vtp(&m, 1, false).err(), face_vtps(&m, true).err()] {
+    for e in [inp(&m, &NAMES, InpHexType::default()).err(), face_vtp(&m, 1, false).err(), face_vtps(&m, true).err()] {
         let e = e.expect("refused");
         assert!(matches!(e, VolumeError::FaceNotOnCell { .. }));
         assert!(e.to_string().contains("is not a face of any cell"), "{e}");
@@ -1055,7 +1130,7 @@ fn msh_refuses_names_readers_would_split() {
     for e in [
         msh41(&cube_tets(), &names, false).err(),
         msh22(&cube_tets(), &names, true).err(),
-        inp(&cube_tets(), &names).err(),
+        inp(&cube_tets(), &names, InpHexType::default()).err(),
     ] {
         assert!(e.expect("refused").to_string().contains("names must be 1 to 80"));
     }
@@ -1074,7 +1149,7 @@ fn every_volume_writer_refuses_a_broken_mesh() {
         structural(face_vtp(&m, 1, binary).err());
         structural(face_vtps(&m, binary).err());
     }
-    structural(inp(&m, &NAMES).err());
+    structural(inp(&m, &NAMES, InpHexType::default()).err());
     let mut m = cube_tets();
     m.nodes[0].x = f64::NAN;
     assert_eq!(vtu(&m, false).err(), Some(VolumeError::NonFinite { node: 0 }));
@@ -1221,7 +1296,7 @@ fn every_writer_is_deterministic() {
             assert_eq!(vtk_volume(&m, binary).unwrap(), vtk_volume(&m2, binary).unwrap());
             assert_eq!(face_vtps(&m, binary).unwrap(), face_vtps(&m2, binary).unwrap());
         }
-        assert_eq!(inp(&m, &NAMES).unwrap(), inp(&m2, &NAMES).unwrap());
+        assert_eq!(inp(&m, &NAMES, InpHexType::default()).unwrap(), inp(&m2, &NAMES, InpHexType::default()).unwrap());
     }
     // A pinned ASCII MSH 4.1 header: a format change must be deliberate.
     let text = String::from_utf8(msh41(&cube_tets(), &NAMES, false).unwrap()).unwrap();
