@@ -29,6 +29,10 @@ FORMATS = ("stl", "obj", "vtk", "vtp")
 
 # Face ids of the contract (crates/core/src/tags.rs).
 LUMEN_WALL, ILT_INTIMA, INTIMA_MEDIA, MEDIA_ADVENTITIA, OUTER_WALL, ILT_WALL = 1, 2, 3, 4, 5, 6
+# Gmsh physical volume id = GMSH_VOLUME_OFFSET + region id (crates/core/src/tags.rs), so that
+# no physical volume shares its number with a face id.
+GMSH_VOLUME_OFFSET = 1000
+
 REGION_IDS = {
     "lumen": 1, "ilt": 2, "intima": 3, "media": 4, "adventitia": 5, "wall": 6,
     # AneuPy names (--regions aneupy)
@@ -621,6 +625,9 @@ def _meshio_volume(path: Path, region_key: str) -> VolumeData:
         else:
             tags = _flat(np.asarray(mesh.cell_data[region_key][bi])).astype(np.int64)
         if block.type in VOLUME_KINDS:
+            if path.suffix == ".msh":
+                # Physical volumes are numbered GMSH_VOLUME_OFFSET + region id.
+                tags = tags - GMSH_VOLUME_OFFSET
             if block.type == "wedge" and is_gmsh_like:
                 data = data[:, WEDGE_GMSH_TO_VTK]
             idx = np.arange(start, start + n)

@@ -16,8 +16,8 @@ import re
 import numpy as np
 import pytest
 
-from conftest import (CORNERS, INTERFACE_FACE_IDS, MESHIO_KIND, REGION_IDS, TET10_EDGES,
-                      VOLUME_CASES, VolumeData, cell_faces, cell_volumes, corner_jacobians,
+from conftest import (CORNERS, GMSH_VOLUME_OFFSET, INTERFACE_FACE_IDS, MESHIO_KIND, REGION_IDS,
+                      TET10_EDGES, VOLUME_CASES, VolumeData, cell_faces, cell_volumes, corner_jacobians,
                       face_key_rows, match_points, read_obj, rel, row_keys, run, run_ok,
                       sorted_rows, tet_dihedral_angles, tet_radius_ratios, tet_volumes, tetgen)
 
@@ -30,7 +30,7 @@ CONFORMITY_CASES = ["tet4", "ilt", "ilt-bl", "layers-cutoff", "tet10", "hex8", "
 
 def expected_names(case) -> dict:
     """{(dim, id): name} of the physical groups a .msh file of this case must carry."""
-    out = {(3, r["id"]): r["name"] for r in case.vm["regions"]}
+    out = {(3, GMSH_VOLUME_OFFSET + r["id"]): r["name"] for r in case.vm["regions"]}
     out.update({(2, fid): case.face_name(fid) for fid in case.vm["face_ids"]})
     return out
 
@@ -305,7 +305,7 @@ def check_with_gmsh(gmsh, case, filename):
                 _, elem_tags, _ = gmsh.model.mesh.getElements(dim, int(ent))
                 n += sum(len(e) for e in elem_tags)
             if dim == 3:
-                assert n == case.vregion(tag)["cells"], (gname, n)
+                assert n == case.vregion(tag - GMSH_VOLUME_OFFSET)["cells"], (gname, n)
             else:
                 if (case.out / "mesh.vtu").is_file():
                     _, polys, _, _ = case.face_vtp(tag)

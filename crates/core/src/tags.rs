@@ -1,6 +1,24 @@
 //! Region and face tags. Ids are fixed (not assigned in order of appearance) so that a solver
 //! set-up written for one case keeps working for the next: `lumen` is always region 1 and
 //! `lumen_wall` always face 1, whichever layers a case has.
+//!
+//! # Gmsh physical ids
+//!
+//! Gmsh physical groups are numbered per dimension, but some clients (OpenFOAM's `gmshToFoam`)
+//! name zones and patches by the number alone, so a physical volume must never share its
+//! number with a physical surface. MSH files therefore carry face tags under their own id and
+//! regions under [`Region::gmsh_physical_id`] = [`GMSH_VOLUME_OFFSET`] + region id (lumen
+//! 1001, ilt 1002, intima 1003, media 1004, adventitia 1005, wall 1006, intima_ilt 1007). Face
+//! ids are 1..=6 (layer boundaries), 11..=72 (caps, `10 * region + 1` or `+ 2`, regions
+//! 1..=7) and 101..=106, 201..=206 (extensions), all below [`MAX_FACE_ID`] = 206 < 1000, so
+//! the two ranges are disjoint (checked by the tests below). Entity tags (MSH 4.1) and
+//! elementary tags (MSH 2.2) of volumes stay the region id.
+
+/// Added to a region id to give its Gmsh physical volume id, above every face id.
+pub const GMSH_VOLUME_OFFSET: u32 = 1000;
+
+/// The largest id a [`FaceTag`] has (`OutletExtension(6)`).
+pub const MAX_FACE_ID: u32 = 206;
 
 /// A volume region of the aneurysm model, from the axis outwards.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -29,6 +47,12 @@ impl Region {
             Region::Wall => 6,
             Region::IltIntima => 7,
         }
+    }
+
+    /// The id of the region's Gmsh physical volume, [`GMSH_VOLUME_OFFSET`] + [`Region::id`],
+    /// never equal to a face id (see the module docs).
+    pub fn gmsh_physical_id(self) -> u32 {
+        GMSH_VOLUME_OFFSET + self.id()
     }
 
     /// The short name used in tags and file names.
@@ -201,5 +225,12 @@ mod tests {
         ids.dedup();
         assert_eq!(ids.len(), tags.len());
         assert!(ids.iter().all(|&i| i > 0));
+        // Gmsh physical volume ids never equal a face id.
+        assert_eq!(ids.last(), Some(&MAX_FACE_ID));
+        for r in Region::ALL {
+            assert!(r.gmsh_physical_id() > MAX_FACE_ID && !ids.contains(&r.gmsh_physical_id()));
+            assert_eq!(r.gmsh_physical_id(), GMSH_VOLUME_OFFSET + r.id());
+        }
+        assert!(MAX_FACE_ID < GMSH_VOLUME_OFFSET);
     }
 }

@@ -29,7 +29,7 @@ fn expected_physical(m: &VolumeMesh) -> Vec<(i32, i32, String)> {
         v.push((2, id as i32, default_face_name(id)));
     }
     for id in m.region_ids() {
-        v.push((3, id as i32, default_region_name(id)));
+        v.push((3, 1000 + id as i32, default_region_name(id)));
     }
     v
 }
@@ -178,9 +178,16 @@ fn read_msh41_ascii(bytes: &[u8]) -> Msh41 {
     let mut lines = ent.lines();
     let counts: Vec<usize> = lines.next().unwrap().split(' ').map(|x| x.parse().unwrap()).collect();
     assert_eq!(counts.len(), 4);
-    assert_eq!(counts[0] + counts[1], 0, "we write no points or curves");
     let mut entities: [Vec<Entity41>; 4] = Default::default();
-    for dim in 2..4 {
+    for _ in 0..counts[0] {
+        let w: Vec<&str> = lines.next().unwrap().split(' ').collect();
+        assert_eq!(w.len(), 5, "a point: tag, x, y, z, no physical tag");
+        let xyz = [1, 2, 3].map(|i| w[i].parse::<f64>().unwrap());
+        assert_eq!(w[4], "0");
+        let bbox = [xyz[0], xyz[1], xyz[2], xyz[0], xyz[1], xyz[2]];
+        entities[0].push(Entity41 { tag: w[0].parse().unwrap(), bbox, physical: vec![], bounds: vec![] });
+    }
+    for dim in 1..4 {
         for _ in 0..counts[dim] {
             let w: Vec<&str> = lines.next().unwrap().split(' ').collect();
             let tag = w[0].parse().unwrap();
@@ -281,9 +288,15 @@ fn read_msh41_binary(bytes: &[u8]) -> Msh41 {
     let physical = parse_physical_names(b.text_until("$EndPhysicalNames\n"));
     b.expect("$Entities\n");
     let counts = [b.u64(), b.u64(), b.u64(), b.u64()];
-    assert_eq!(counts[0] + counts[1], 0);
     let mut entities: [Vec<Entity41>; 4] = Default::default();
-    for dim in 2..4 {
+    for _ in 0..counts[0] {
+        let tag = b.i32();
+        let xyz = [b.f64(), b.f64(), b.f64()];
+        assert_eq!(b.u64(), 0, "points carry no physical tag");
+        let bbox = [xyz[0], xyz[1], xyz[2], xyz[0], xyz[1], xyz[2]];
+        entities[0].push(Entity41 { tag, bbox, physical: vec![], bounds: vec![] });
+    }
+    for dim in 1..4 {
         for _ in 0..counts[dim] {
             let tag = b.i32();
             let bbox = [(); 6].map(|_| b.f64());
@@ -372,8 +385,62 @@ fn check_msh41(m: &VolumeMesh, f: &Msh41) {
         let tags: Vec<i32> = f.entities[dim].iter().map(|e| e.tag).collect();
         assert_eq!(tags, ids.iter().map(|&i| i as i32).collect::<Vec<_>>());
         for e in &f.entities[dim] {
-            assert_eq!(e.physical, vec![e.tag]);
+            assert_eq!(e.physical, vec![if dim == 3 { 1000 + e.tag } else { e.tag }]);
             assert!(e.bbox[0] <= e.bbox[3] && e.bbox[1] <= e.bbox[4] && e.bbox[2] <= e.bbox[5]);
+        }
+    }
+
+    // Points and curves are numbered 1.., carry no physical tag; curves have a begin point
+    // (positive) and an end point (negative).
+    for dim in 0..2 {
+        for (i, e) in f.entities[dim].iter().enumerate() {
+            assert_eq!(e.tag, i as i32 + 1);
+            assert!(e.physical.is_empty());
+            if dim == 1 {
+                assert_eq!(e.bounds.len(), 2, "curve {}: {:?}", e.tag, e.bounds);
+                assert!(e.bounds[0] > 0 && e.bounds[1] < 0);
+                assert!(e.bounds.iter().all(|b| f.entities[0].iter().any(|p| p.tag == b.abs())));
+            }
+        }
+    }
+    for e in &f.entities[2] {
+        assert!(e.bounds.iter().all(|&b| b > 0 && f.entities[1].iter().any(|c| c.tag == b)));
+    }
+    for e in &f.entities[3] {
+        assert!(!e.bounds.is_empty());
+        assert!(e.bounds.iter().all(|b| f.entities[2].iter().any(|s| s.tag == b.abs())));
+    }
+    // The closure of each entity: the entity and everything below it.
+    let closure = |dim: usize, tag: i32| -> Vec<(i32, i32)> {
+        let mut out = vec![(dim as i32, tag)];
+        let mut i = 0;
+        while i < out.len() {
+            let (d, t) = out[i];
+            if d > 0 {
+                let e = f.entities[d as usize].iter().find(|e| e.tag == t).unwrap();
+                for b in &e.bounds {
+                    if !out.contains(&(d - 1, b.abs())) {
+                        out.push((d - 1, b.abs()));
+                    }
+                }
+            }
+            i += 1;
+        }
+        out
+    };
+    let mut node_entity = vec![(0, 0); m.nodes.len()];
+    for (dim, tag, _, tags, _) in &f.node_blocks {
+        for &t in tags {
+            node_entity[t as usize - 1] = (*dim, *tag);
+        }
+    }
+    for (dim, tag, _, els) in &f.element_blocks {
+        let cl = closure(*dim as usize, *tag);
+        for (t, nodes) in els {
+            for &v in nodes {
+                let e = node_entity[v as usize - 1];
+                assert!(cl.contains(&e), "element {t} of ({dim}, {tag}) uses node {v} of {e:?}, outside {cl:?}");
+            }
         }
     }
 
@@ -442,8 +509,8 @@ fn msh41_ascii_reads_back() {
                     (2, 1, "lumen_wall".to_string()),
                     (2, 5, "outer_wall".to_string()),
                     (2, 11, "lumen_inlet".to_string()),
-                    (3, 1, "lumen".to_string()),
-                    (3, 3, "intima".to_string()),
+                    (3, 1001, "lumen".to_string()),
+                    (3, 1003, "intima".to_string()),
                 ]
             );
         }
@@ -460,16 +527,33 @@ fn msh41_binary_decodes_to_the_ascii_content() {
 }
 
 #[test]
-fn msh41_classifies_each_node_in_its_lowest_region() {
-    let m = cube_tets();
-    let f = read_msh41_ascii(&msh41(&m, &NAMES, false).unwrap());
-    let cells = global_cells(&m);
-    for (dim, tag, _, tags, _) in &f.node_blocks {
-        assert_eq!(*dim, 3, "every node of this mesh is used by a cell");
-        for &t in tags {
-            let lowest = cells.iter().filter(|c| c.2.contains(&(t as u32 - 1))).map(|c| c.1).min().unwrap();
-            assert_eq!(*tag as u32, lowest, "node {t}");
+fn msh41_classifies_each_node_on_its_lowest_entity() {
+    for (name, m) in fixtures() {
+        let f = read_msh41_ascii(&msh41(&m, &NAMES, false).unwrap());
+        let cells = global_cells(&m);
+        let faces = global_faces(&m);
+        assert!(!f.entities[0].is_empty() && !f.entities[1].is_empty(), "{name}: points and curves");
+        for (dim, tag, _, tags, _) in &f.node_blocks {
+            for &t in tags {
+                let v = t as u32 - 1;
+                let on_face = faces.iter().filter(|x| x.2.contains(&v)).map(|x| x.1).min();
+                match (*dim, on_face) {
+                    // A node of no tagged face lies in the lowest region using it.
+                    (3, None) => {
+                        let lowest = cells.iter().filter(|c| c.2.contains(&v)).map(|c| c.1).min().unwrap();
+                        assert_eq!(*tag as u32, lowest, "{name}: node {t}");
+                    }
+                    (3, Some(_)) => panic!("{name}: node {t} of a tagged face on a volume"),
+                    (2, Some(id)) => assert_eq!(*tag as u32, id, "{name}: node {t}"),
+                    (0 | 1, Some(_)) => {}
+                    _ => panic!("{name}: node {t} on ({dim}, {tag})"),
+                }
+            }
         }
+        // Each volume is bounded by the face ids of its cells' faces, with +1 where it owns
+        // them: the interface (1) is oriented out of region 1 and into region 3.
+        let vol = |r: i32| f.entities[3].iter().find(|e| e.tag == r).unwrap().bounds.clone();
+        assert!(vol(1).contains(&1) && vol(3).contains(&-1), "{name}: {:?} {:?}", vol(1), vol(3));
     }
 }
 
@@ -563,7 +647,7 @@ fn check_msh22(m: &VolumeMesh, f: &Msh22) {
         if i < cells.len() {
             let (kind, region, conn) = &cells[i];
             assert_eq!(*ty, gmsh_cell_type(*kind));
-            assert_eq!(*tags, vec![*region as i32; 2], "physical and elementary tag");
+            assert_eq!(*tags, vec![1000 + *region as i32, *region as i32], "physical and elementary tag");
             assert_eq!(&gmsh_to_ours(m, *kind, &nodes), conn);
         } else {
             let (kind, fid, conn) = &faces[i - cells.len()];
@@ -1226,7 +1310,9 @@ fn every_writer_is_deterministic() {
     // A pinned ASCII MSH 4.1 header: a format change must be deliberate.
     let text = String::from_utf8(msh41(&cube_tets(), &NAMES, false).unwrap()).unwrap();
     assert!(text.starts_with("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n5\n2 1 \"lumen_wall\"\n"));
-    assert!(text.contains("$Entities\n0 0 3 2\n"));
+    // Two points, four curves, three surfaces, two volumes; region 3 lies behind the interface.
+    assert!(text.contains("$Entities\n2 4 3 2\n"));
+    assert!(text.contains(" 1 1003 3 -1 5 11\n$EndEntities\n"));
 }
 
 /// A grid of 6-tet cubes, big enough that a quadratic owner search would show, checked

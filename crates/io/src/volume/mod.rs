@@ -124,6 +124,12 @@ pub enum VolumeError {
     /// How to fix: reverse the face's corner order (boundary normals point out of the mesh,
     /// interface normals out of the inner region).
     FaceInward { face: usize, face_id: u32, cell: usize },
+    /// A region's Gmsh physical volume id, [`aneumesh_core::GMSH_VOLUME_OFFSET`] + region id,
+    /// equals a face id or does not fit `Int32` (MSH files only).
+    ///
+    /// How to fix: keep face ids below the offset (the standard tags are at most
+    /// [`aneumesh_core::MAX_FACE_ID`]).
+    GmshPhysicalId { region: u32, physical: u64 },
 }
 
 impl fmt::Display for VolumeError {
@@ -183,6 +189,11 @@ impl fmt::Display for VolumeError {
             VolumeError::FaceInward { face, face_id, cell } => write!(
                 f,
                 "face {face} (face id {face_id}) points into cell {cell} and no cell lies on its other side; reverse its corner order so that it points out of the mesh"
+            ),
+            VolumeError::GmshPhysicalId { region, physical } => write!(
+                f,
+                "region {region}'s Gmsh physical volume id {physical} equals a face id or exceeds Int32; face ids must stay below {}",
+                aneumesh_core::GMSH_VOLUME_OFFSET
             ),
         }
     }

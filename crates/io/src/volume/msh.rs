@@ -1,15 +1,34 @@
 //! Gmsh MSH 4.1 (FEniCSx, Gmsh itself) and MSH 2.2 (MFEM, OpenFOAM's gmshToFoam), ASCII and
 //! binary, following the "MSH file format" chapter of the Gmsh reference manual.
 //!
-//! Both carry every region as a physical volume and every face tag as a physical surface,
-//! physical tag = our id, named by [`Names`]. Interface faces (the lumen wall, layer
+//! Both carry every face tag as a physical surface, physical tag = face id, and every region as
+//! a physical volume, physical tag = [`GMSH_VOLUME_OFFSET`] + region id (lumen 1001, wall
+//! 1006, ...: never a face id, so clients that name zones by number alone, such as
+//! `gmshToFoam`, keep them apart; see [`aneumesh_core::tags`]), each named by [`Names`]. Interface faces (the lumen wall, layer
 //! interfaces) are written as surface elements like boundary faces; they lie inside the mesh.
 
-use super::{block_starts, check_names, check_structure, gmsh_order, Names, VolumeError};
+use super::{block_starts, cell_faces, check_names, check_structure, corner_count, gmsh_order, Names, VolumeError};
 use crate::num::{push_f64, push_int};
-use aneumesh_core::{CellKind, FaceKind, VolumeMesh};
+use aneumesh_core::{CellKind, FaceKind, VolumeMesh, GMSH_VOLUME_OFFSET};
 use glam::DVec3;
 use std::collections::BTreeMap;
+
+/// The Gmsh physical volume id of a region id.
+fn volume_physical(region: u32) -> u64 {
+    GMSH_VOLUME_OFFSET as u64 + region as u64
+}
+
+/// Every region's physical id fits `int` and equals no face id.
+fn check_physical_ids(m: &VolumeMesh) -> Result<(), VolumeError> {
+    let faces = m.face_ids();
+    for region in m.region_ids() {
+        let physical = volume_physical(region);
+        if physical > i32::MAX as u64 || faces.binary_search(&(physical as u32)).is_ok() {
+            return Err(VolumeError::GmshPhysicalId { region, physical });
+        }
+    }
+    Ok(())
+}
 
 /// Gmsh element type numbers.
 fn cell_type(kind: CellKind) -> i32 {
@@ -133,7 +152,7 @@ impl Out {
             for &id in ids {
                 push_int(&mut s, dim);
                 s.push(' ');
-                push_int(&mut s, id);
+                push_int(&mut s, if dim == 3 { volume_physical(id) } else { id as u64 });
                 s.push_str(" \"");
                 s.push_str(&name_of(id));
                 s.push_str("\"\n");
@@ -217,13 +236,18 @@ type Entity = (i32, u32);
 /// Gmsh MSH 4.1, ASCII (`binary == false`) or binary.
 ///
 /// * `$PhysicalNames`: `2 <face id> "<name>"` per face tag, `3 <region id> "<name>"` per region.
-/// * `$Entities`: one discrete surface per face id and one discrete volume per region id, entity
-///   tag = our id, each with its bounding box, its one physical tag, and no bounding entities
-///   (the format allows discrete entities without a topology; Gmsh, meshio and FEniCSx read
-///   them).
-/// * `$Nodes`: every node once, node tag = index + 1, in the block of the volume entity of the
-///   lowest region id among the cells that use it; a node no cell uses goes to the surface
-///   entity of the lowest face id using it, or else to the lowest region's volume.
+/// * `$Entities`: the hierarchy of [`Topology`]: discrete points and curves where the face tags
+///   meet (no physical tag), one discrete surface per face id (entity and physical tag = face
+///   id) bounded by its curves, one discrete volume per region id (entity tag = region id,
+///   physical tag = [`GMSH_VOLUME_OFFSET`] + region id) bounded by its surfaces with
+///   orientation signs, each with its bounding box.
+/// * `$Nodes`: every node once, node tag = index + 1, classified on its lowest-dimensional
+///   entity as Gmsh does: a point, else a curve (the corners and mid-edge nodes of its feature
+///   edges), else the surface of the lowest face id among the faces using it, else the volume
+///   of the lowest region id among the cells using it (a node nothing uses: the lowest
+///   region's volume). The elements of an entity therefore use only nodes of the entity and
+///   of its boundary, so Gmsh can extract a region, save it and reuse the mesh without
+///   `reclassifyNodes()`. No line or point elements are written.
 /// * `$Elements`: one block per (entity, element type): triangles 2, quadratic triangles 9,
 ///   quads 3, tets 4, quadratic tets 11 (mid-edge nodes in Gmsh's order), hexahedra 5,
 ///   prisms 6. Element tags are the global cell numbers `1..=c` for cells (equal to
@@ -239,18 +263,289 @@ type Entity = (i32, u32);
 pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
+    check_physical_ids(m)?;
     let mut out = Out::new(binary, 256 + 64 * m.nodes.len() + 48 * m.cell_count());
     out.mesh_format("4.1");
     out.physical_names(m, names);
-    entities41(&mut out, m);
-    nodes41(&mut out, m);
+    let t = topology(m);
+    entities41(&mut out, m, &t);
+    nodes41(&mut out, m, &t);
     elements41(&mut out, m);
     Ok(out.buf)
 }
 
-/// `$Entities` of MSH 4.1: a discrete surface per face id, a discrete volume per region id,
-/// each with the bounding box of its elements' nodes (one pass over both).
-fn entities41(out: &mut Out, m: &VolumeMesh) {
+/// The entity hierarchy of an MSH 4.1 file, derived from the tagged faces alone, as Gmsh's
+/// own `createTopology` would build it:
+///
+/// * a *surface* per face id (entity tag = face id);
+/// * a *curve* per chain of *feature edges* (entity tags `1..`): a corner edge of the tagged
+///   faces is a feature edge unless exactly two faces of one face id share it; its *key* is the
+///   set of face ids of the faces sharing it, and a chain runs through nodes where exactly two
+///   feature edges of one key meet;
+/// * a *point* (entity tags `1..`) at every other node of a feature edge (where three or more
+///   feature edges or two keys meet, or a chain ends), and at the lowest node of a closed chain
+///   that has none, so that every curve has a begin and an end point;
+/// * a *volume* per region id (entity tag = region id).
+///
+/// Surfaces are bounded by the curves whose key holds their face id, curves by their end
+/// points (begin tag positive, end tag negative, as Gmsh writes them; a closed curve has the
+/// same point at both ends), volumes by the surfaces of the tagged faces of their cells, with
+/// sign +1 where the face normal points out of the region and -1 where it points in.
+struct Topology {
+    /// Node of each point entity (tag = index + 1).
+    points: Vec<u32>,
+    /// Each curve entity (tag = index + 1): begin and end point tags and the curve's nodes.
+    curves: Vec<Curve>,
+    /// Bounding curve tags of each surface, in the order of `m.face_ids()`.
+    surface_curves: Vec<Vec<i32>>,
+    /// Signed bounding surface tags of each volume, in the order of `m.region_ids()`.
+    volume_surfaces: Vec<Vec<i32>>,
+    /// The entity each node is classified on.
+    node_entity: Vec<Entity>,
+}
+
+struct Curve {
+    begin: u32,
+    end: u32,
+    nodes: Vec<u32>,
+}
+
+const NO_NODE: u32 = u32::MAX;
+
+/// A corner edge of a tagged face: (lower node, higher node, face id, mid-edge node or
+/// `NO_NODE`).
+type FaceEdge = (u32, u32, u32, u32);
+
+fn topology(m: &VolumeMesh) -> Topology {
+    let n = m.nodes.len();
+    let faces = m.face_ids();
+    let regions = m.region_ids();
+
+    // Feature edges and their keys.
+    let mut edges: Vec<FaceEdge> = Vec::with_capacity(3 * m.face_count());
+    for b in &m.faces {
+        let k = corner_count(b.kind);
+        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
+            for i in 0..k {
+                let (a, c) = (f[i], f[(i + 1) % k]);
+                // A Tri6's mid-edge nodes follow its corners, edge i first (Gmsh's order too).
+                let mid = if b.kind == FaceKind::Tri6 { f[3 + i] } else { NO_NODE };
+                edges.push((a.min(c), a.max(c), id, mid));
+            }
+        }
+    }
+    edges.sort_unstable();
+    let mut keys: BTreeMap<Vec<u32>, u32> = BTreeMap::new();
+    // (a, b, mid, key index) of each feature edge, in node order.
+    let mut feature: Vec<(u32, u32, u32, u32)> = Vec::new();
+    let mut key_ids: Vec<Vec<u32>> = Vec::new();
+    let mut rest = &edges[..];
+    while let Some(&(a, b, _, mid)) = rest.first() {
+        let len = rest.iter().take_while(|e| (e.0, e.1) == (a, b)).count();
+        let group = &rest[..len];
+        rest = &rest[len..];
+        if len == 2 && group[0].2 == group[1].2 {
+            continue;
+        }
+        let mut key: Vec<u32> = group.iter().map(|e| e.2).collect();
+        key.dedup(); // sorted by the edge sort
+        let next = keys.len() as u32;
+        let k = *keys.entry(key.clone()).or_insert_with(|| {
+            key_ids.push(key);
+            next
+        });
+        feature.push((a, b, mid, k));
+    }
+
+    // Incident feature edges per node (CSR), and the points.
+    let mut start = vec![0usize; n + 1];
+    for &(a, b, _, _) in &feature {
+        start[a as usize + 1] += 1;
+        start[b as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut incident = vec![0u32; start[n]];
+    for (e, &(a, b, _, _)) in feature.iter().enumerate() {
+        for v in [a, b] {
+            incident[fill[v as usize]] = e as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    let around = |v: u32| &incident[start[v as usize]..start[v as usize + 1]];
+    let mut point_of: Vec<u32> = vec![0; n]; // point tag, 0 = none
+    let mut points: Vec<u32> = Vec::new();
+    for v in 0..n as u32 {
+        let inc = around(v);
+        if inc.is_empty() {
+            continue;
+        }
+        let key = feature[inc[0] as usize].3;
+        if inc.len() != 2 || inc.iter().any(|&e| feature[e as usize].3 != key) {
+            points.push(v);
+            point_of[v as usize] = points.len() as u32;
+        }
+    }
+
+    // Curves: chains of feature edges between points.
+    let mut curve_of_edge = vec![u32::MAX; feature.len()];
+    let mut curves: Vec<Curve> = Vec::new();
+    let mut stack: Vec<u32> = Vec::new();
+    for first in 0..feature.len() {
+        if curve_of_edge[first] != u32::MAX {
+            continue;
+        }
+        let c = curves.len() as u32;
+        curve_of_edge[first] = c;
+        stack.push(first as u32);
+        let mut ends: Vec<u32> = Vec::new();
+        let mut nodes: Vec<u32> = Vec::new();
+        while let Some(e) = stack.pop() {
+            let (a, b, mid, _) = feature[e as usize];
+            if mid != NO_NODE {
+                nodes.push(mid);
+            }
+            for v in [a, b] {
+                nodes.push(v);
+                if point_of[v as usize] != 0 {
+                    ends.push(point_of[v as usize]);
+                    continue;
+                }
+                for &x in around(v) {
+                    if curve_of_edge[x as usize] == u32::MAX {
+                        curve_of_edge[x as usize] = c;
+                        stack.push(x);
+                    }
+                }
+            }
+        }
+        nodes.sort_unstable();
+        nodes.dedup();
+        let (begin, end) = if ends.is_empty() {
+            // A closed chain through no point: its lowest node becomes one.
+            let v = nodes.iter().copied().find(|&v| around(v).len() == 2).unwrap_or(nodes[0]);
+            points.push(v);
+            point_of[v as usize] = points.len() as u32;
+            (points.len() as u32, points.len() as u32)
+        } else {
+            ends.sort_unstable();
+            (ends[0], *ends.last().unwrap_or(&ends[0]))
+        };
+        curves.push(Curve { begin, end, nodes });
+    }
+
+    let mut surface_curves: Vec<Vec<i32>> = vec![Vec::new(); faces.len()];
+    // Every edge of a curve has the curve's key.
+    let mut curve_key = vec![0u32; curves.len()];
+    for (e, &c) in curve_of_edge.iter().enumerate() {
+        curve_key[c as usize] = feature[e].3;
+    }
+    for (c, &k) in curve_key.iter().enumerate() {
+        for id in &key_ids[k as usize] {
+            if let Ok(i) = faces.binary_search(id) {
+                surface_curves[i].push(c as i32 + 1);
+            }
+        }
+    }
+
+    // Node classification, lowest dimension first.
+    let mut node_entity: Vec<Option<Entity>> = vec![None; n];
+    for (p, &v) in points.iter().enumerate() {
+        node_entity[v as usize] = Some((0, p as u32 + 1));
+    }
+    for (c, curve) in curves.iter().enumerate() {
+        for &v in &curve.nodes {
+            node_entity[v as usize].get_or_insert((1, c as u32 + 1));
+        }
+    }
+    let mut lowest: Vec<Option<Entity>> = vec![None; n];
+    for b in &m.faces {
+        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
+            for &v in f {
+                let e = &mut lowest[v as usize];
+                if !matches!(*e, Some((_, t)) if t <= id) {
+                    *e = Some((2, id));
+                }
+            }
+        }
+    }
+    for b in &m.cells {
+        for (c, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
+            for &v in c {
+                let e = &mut lowest[v as usize];
+                if !matches!(*e, Some((d, t)) if d == 2 || t <= id) {
+                    *e = Some((3, id));
+                }
+            }
+        }
+    }
+    // check_structure guarantees a cell, hence a region.
+    let fallback = (3, regions[0]);
+    let node_entity: Vec<Entity> = node_entity.iter().zip(&lowest).map(|(e, l)| e.or(*l).unwrap_or(fallback)).collect();
+
+    Topology { points, curves, surface_curves, volume_surfaces: volume_surfaces(m, &faces, &regions), node_entity }
+}
+
+/// The signed bounding surfaces of each region: every cell face that is a tagged face adds
+/// the face id to the cell's region, +1 if the face has the cell's orientation (its normal
+/// points out of the cell), -1 if reversed; the first cell in global order decides a sign.
+fn volume_surfaces(m: &VolumeMesh, faces: &[u32], regions: &[u32]) -> Vec<Vec<i32>> {
+    // Tagged faces by sorted corners, with their own corners and id.
+    let mut keyed: Vec<([u32; 4], [u32; 4], u32)> = Vec::with_capacity(m.face_count());
+    let mut on_face = vec![false; m.nodes.len()];
+    for b in &m.faces {
+        let k = corner_count(b.kind);
+        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
+            let mut c = [NO_NODE; 4];
+            c[..k].copy_from_slice(&f[..k]);
+            let mut s = c;
+            s.sort_unstable();
+            keyed.push((s, c, id));
+            for &v in &f[..k] {
+                on_face[v as usize] = true;
+            }
+        }
+    }
+    keyed.sort_unstable();
+    let mut signs: BTreeMap<(u32, u32), i32> = BTreeMap::new();
+    for b in &m.cells {
+        let local = cell_faces(b.kind);
+        for (cell, &region) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
+            for lf in local {
+                if !lf.iter().all(|&i| on_face[cell[i] as usize]) {
+                    continue;
+                }
+                let mut c = [NO_NODE; 4];
+                for (slot, &i) in c.iter_mut().zip(lf.iter()) {
+                    *slot = cell[i];
+                }
+                let mut s = c;
+                s.sort_unstable();
+                let from = keyed.partition_point(|x| x.0 < s);
+                for &(_, own, id) in keyed[from..].iter().take_while(|x| x.0 == s) {
+                    let k = lf.len();
+                    let p = (0..k).position(|i| own[i] == c[0]).unwrap_or(0);
+                    let same = (0..k).all(|i| own[(p + i) % k] == c[i]);
+                    signs.entry((region, id)).or_insert(if same { 1 } else { -1 });
+                }
+            }
+        }
+    }
+    let mut out: Vec<Vec<i32>> = vec![Vec::new(); regions.len()];
+    for (&(region, id), &sign) in &signs {
+        if let (Ok(r), Ok(_)) = (regions.binary_search(&region), faces.binary_search(&id)) {
+            out[r].push(sign * id as i32);
+        }
+    }
+    out
+}
+
+/// `$Entities` of MSH 4.1: the points, curves, surfaces and volumes of [`Topology`], each with
+/// its bounding box (a point its coordinates), physical tag (surfaces and volumes) and
+/// bounding entities.
+fn entities41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
     let regions = m.region_ids();
     let faces = m.face_ids();
     let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -278,62 +573,58 @@ fn entities41(out: &mut Out, m: &VolumeMesh) {
         }
     }
     out.text("$Entities\n");
-    for count in [0, 0, faces.len(), regions.len()] {
+    for count in [t.points.len(), t.curves.len(), faces.len(), regions.len()] {
         out.size(count as u64);
     }
     out.end_record();
-    for (ids, boxes) in [(&faces, &face_box), (&regions, &region_box)] {
-        for (&id, &(lo, hi)) in ids.iter().zip(boxes) {
-            out.int(id as i32);
-            for x in lo.to_array().into_iter().chain(hi.to_array()) {
-                out.real(x);
-            }
-            out.size(1);
-            out.int(id as i32);
-            out.size(0); // no bounding entities
-            out.end_record();
+    for (p, &v) in t.points.iter().enumerate() {
+        out.int(p as i32 + 1);
+        for x in m.nodes[v as usize].to_array() {
+            out.real(x);
         }
+        out.size(0); // no physical tag
+        out.end_record();
+    }
+    let write = |out: &mut Out, tag: i32, (lo, hi): (DVec3, DVec3), physical: Option<i32>, bounds: &[i32]| {
+        out.int(tag);
+        for x in lo.to_array().into_iter().chain(hi.to_array()) {
+            out.real(x);
+        }
+        out.size(physical.is_some() as u64);
+        if let Some(p) = physical {
+            out.int(p);
+        }
+        out.size(bounds.len() as u64);
+        for &b in bounds {
+            out.int(b);
+        }
+        out.end_record();
+    };
+    for (c, curve) in t.curves.iter().enumerate() {
+        let mut bx = empty;
+        grow(&mut bx, &curve.nodes);
+        write(out, c as i32 + 1, bx, None, &[curve.begin as i32, -(curve.end as i32)]);
+    }
+    for (i, &id) in faces.iter().enumerate() {
+        write(out, id as i32, face_box[i], Some(id as i32), &t.surface_curves[i]);
+    }
+    for (i, &id) in regions.iter().enumerate() {
+        write(out, id as i32, region_box[i], Some(volume_physical(id) as i32), &t.volume_surfaces[i]);
     }
     out.end_section("$EndEntities");
 }
 
-/// Node classification: (dimension, entity tag) per node, the volume of the lowest region id
-/// among the cells that use it, else the surface of the lowest face id using it, else the
-/// lowest region's volume; dimension 3 sorts after 2, so the blocks come out surfaces first, as
-/// the elements do. Returns (entity, node) pairs sorted by entity, then node.
-fn classify_nodes(m: &VolumeMesh) -> Vec<(Entity, u32)> {
-    let mut entity: Vec<Option<Entity>> = vec![None; m.nodes.len()];
-    for b in &m.cells {
-        for (c, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
-            for &v in c {
-                let e = &mut entity[v as usize];
-                if !matches!(*e, Some((_, t)) if t <= id) {
-                    *e = Some((3, id));
-                }
-            }
-        }
-    }
-    for b in &m.faces {
-        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
-            for &v in f {
-                let e = &mut entity[v as usize];
-                if !matches!(*e, Some((d, t)) if d == 3 || t <= id) {
-                    *e = Some((2, id));
-                }
-            }
-        }
-    }
-    // check_structure guarantees a cell, hence a region.
-    let fallback = (3, m.region_ids()[0]);
-    let mut by_entity: Vec<(Entity, u32)> =
-        entity.iter().enumerate().map(|(v, e)| (e.unwrap_or(fallback), v as u32)).collect();
+/// The nodes of each entity of `t.node_entity`: (entity, node) pairs sorted by entity
+/// (points, curves, surfaces, volumes, as Gmsh orders its blocks), then node.
+fn classify_nodes(t: &Topology) -> Vec<(Entity, u32)> {
+    let mut by_entity: Vec<(Entity, u32)> = t.node_entity.iter().enumerate().map(|(v, &e)| (e, v as u32)).collect();
     by_entity.sort_unstable();
     by_entity
 }
 
 /// `$Nodes` of MSH 4.1: one block per entity of `classify_nodes`, node tags then coordinates.
-fn nodes41(out: &mut Out, m: &VolumeMesh) {
-    let by_entity = classify_nodes(m);
+fn nodes41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
+    let by_entity = classify_nodes(t);
     let mut blocks: Vec<(Entity, &[(Entity, u32)])> = Vec::new();
     let mut rest = &by_entity[..];
     while let Some(&(e, _)) = rest.first() {
@@ -401,7 +692,8 @@ fn elements41(out: &mut Out, m: &VolumeMesh) {
 /// * `$Nodes`: node number = index + 1.
 /// * `$Elements`: the cells in global cell order (element numbers `1..=c`, equal to
 ///   `GlobalElementID`), then the faces in global face order (`c + 1..`), each with two tags:
-///   the physical tag and the elementary tag, both our region or face id.
+///   the physical tag (face id, or [`GMSH_VOLUME_OFFSET`] + region id for cells) and the
+///   elementary tag (the face or region id).
 ///
 /// The binary variant keeps the counts as text and writes each run of consecutive elements of
 /// one type as a header (`int` type, count, number of tags: 2) followed by the elements as
@@ -414,6 +706,7 @@ fn elements41(out: &mut Out, m: &VolumeMesh) {
 pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
+    check_physical_ids(m)?;
     let mut out = Out::new(binary, 256 + 64 * m.nodes.len() + 48 * m.cell_count());
     out.mesh_format("2.2");
     out.physical_names(m, names);
@@ -435,14 +728,15 @@ pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
     out.text("$Elements\n");
     out.text(&format!("{}\n", m.cell_count() + m.face_count()));
     let mut number = 0i32;
-    let runs =
-        m.cells.iter().map(|b| (cell_type(b.kind), b.kind.nodes(), gmsh_order(b.kind), &b.conn, &b.region)).chain(
-            m.faces.iter().map(|b| {
-                let identity: &[usize] = &[0, 1, 2, 3, 4, 5];
-                (face_type(b.kind), b.kind.nodes(), identity, &b.conn, &b.face_id)
-            }),
-        );
-    for (ty, k, perm, conn, ids) in runs {
+    let runs = m
+        .cells
+        .iter()
+        .map(|b| (true, cell_type(b.kind), b.kind.nodes(), gmsh_order(b.kind), &b.conn, &b.region))
+        .chain(m.faces.iter().map(|b| {
+            let identity: &[usize] = &[0, 1, 2, 3, 4, 5];
+            (false, face_type(b.kind), b.kind.nodes(), identity, &b.conn, &b.face_id)
+        }));
+    for (is_cell, ty, k, perm, conn, ids) in runs {
         if ids.is_empty() {
             continue;
         }
@@ -458,7 +752,7 @@ pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
                 out.int(ty);
                 out.int(2);
             }
-            out.int(id as i32);
+            out.int(if is_cell { volume_physical(id) as i32 } else { id as i32 });
             out.int(id as i32);
             for &p in &perm[..k] {
                 out.int(e[p] as i32 + 1);
