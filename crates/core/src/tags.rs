@@ -231,6 +231,6 @@ mod tests {
             assert!(r.gmsh_physical_id() > MAX_FACE_ID && !ids.contains(&r.gmsh_physical_id()));
             assert_eq!(r.gmsh_physical_id(), GMSH_VOLUME_OFFSET + r.id());
         }
-        assert!(MAX_FACE_ID < GMSH_VOLUME_OFFSET);
+        const { assert!(MAX_FACE_ID < GMSH_VOLUME_OFFSET) };
     }
 }
