@@ -236,7 +236,7 @@ type Entity = (i32, u32);
 /// Gmsh MSH 4.1, ASCII (`binary == false`) or binary.
 ///
 /// * `$PhysicalNames`: `2 <face id> "<name>"` per face tag, `3 <region id> "<name>"` per region.
-/// * `$Entities`: the hierarchy of [`Topology`]: discrete points and curves where the face tags
+/// * `$Entities`: the hierarchy of `Topology`: discrete points and curves where the face tags
 ///   meet (no physical tag), one discrete surface per face id (entity and physical tag = face
 ///   id) bounded by its curves, one discrete volume per region id (entity tag = region id,
 ///   physical tag = [`GMSH_VOLUME_OFFSET`] + region id) bounded by its surfaces with
