@@ -956,3 +956,14 @@ def assert_conforming_tet4(c: "VolumeCase") -> None:
     assert len(once) == len(tagged) and np.all(np.isin(once, tagged)), \
         f"{len(once)} faces in one tet, {len(tagged)} boundary-tagged faces"
 
+
+@pytest.fixture(scope="module")
+def gmsh_api():
+    """The gmsh API, initialised once per test module and quiet."""
+    import gmsh
+
+    gmsh.initialize(interruptible=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.option.setNumber("General.Verbosity", 1)
+    yield gmsh
+    gmsh.finalize()

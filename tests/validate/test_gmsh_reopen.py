@@ -22,15 +22,6 @@ def meshes(tmp_path_factory):
     return out
 
 
-@pytest.fixture(scope="module")
-def gmsh_api():
-    import gmsh
-
-    gmsh.initialize(interruptible=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    gmsh.option.setNumber("General.Verbosity", 1)
-    yield gmsh
-    gmsh.finalize()
 
 
 def element_counts(gmsh) -> dict:

@@ -277,15 +277,6 @@ def test_abaqus_surfaces_are_the_tagged_faces(volume_cases, name):
 # 2. gmsh opens both .msh files: named physical groups, counts, positive Jacobians
 
 
-@pytest.fixture(scope="module")
-def gmsh_api():
-    import gmsh
-
-    gmsh.initialize(interruptible=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    gmsh.option.setNumber("General.Verbosity", 1)
-    yield gmsh
-    gmsh.finalize()
 
 
 @pytest.mark.parametrize("filename", ["mesh.msh", "mesh_v22.msh"])

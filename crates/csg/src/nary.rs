@@ -97,15 +97,20 @@ pub fn union_all(solids: Vec<TriMesh>) -> Result<TriMesh, CsgError> {
     Ok(unions.into_iter().reduce(|a, b| concat(a, &b)).unwrap_or_default())
 }
 
+/// One level of a balanced tree: neighbours in pairs, the last alone when the count is odd.
+fn pair_up<T>(level: Vec<T>) -> Vec<Vec<T>> {
+    let mut pairs = Vec::with_capacity(level.len().div_ceil(2));
+    let mut it = level.into_iter();
+    while let Some(a) = it.next() {
+        pairs.push(std::iter::once(a).chain(it.next()).collect());
+    }
+    pairs
+}
+
 /// The union of one group, as a balanced tree, level by level.
 fn balanced_union(mut level: Vec<(TriMesh, Box3)>) -> Result<TriMesh, CsgError> {
     while level.len() > 1 {
-        let mut pairs: Vec<Vec<(TriMesh, Box3)>> = Vec::with_capacity(level.len().div_ceil(2));
-        let mut it = level.into_iter();
-        while let Some(a) = it.next() {
-            pairs.push(std::iter::once(a).chain(it.next()).collect());
-        }
-        level = pairs
+        level = pair_up(level)
             .into_par_iter()
             .map(|mut pair| {
                 let Some((b, bb)) = pair.pop() else { unreachable!("pairs are not empty") };
@@ -136,12 +141,7 @@ pub fn intersect_all(solids: Vec<TriMesh>) -> Result<TriMesh, CsgError> {
     }
     let mut level = solids;
     while level.len() > 1 {
-        let mut pairs: Vec<Vec<TriMesh>> = Vec::with_capacity(level.len().div_ceil(2));
-        let mut it = level.into_iter();
-        while let Some(a) = it.next() {
-            pairs.push(std::iter::once(a).chain(it.next()).collect());
-        }
-        level = pairs
+        level = pair_up(level)
             .into_par_iter()
             .map(|mut pair| {
                 let Some(b) = pair.pop() else { unreachable!("pairs are not empty") };
