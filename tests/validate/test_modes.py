@@ -1,6 +1,7 @@
 """The other two modes: patient-specific (centerline + area files) and manual sections, on
 our own small fixtures and on the sample inputs shipped in data/."""
 
+import json
 import math
 
 import numpy as np
@@ -90,3 +91,12 @@ def test_idealized_sample_data(tmp_path, name):
     assert cfg.is_file(), f"sample input {cfg} is missing"
     c = run_ok(["idealized", "--config", cfg, "--edge-length", "1.5"], tmp_path / "out")
     assert_valid_case(c)
+
+
+def test_absent_layer_reports_no_thickness(tmp_path):
+    """A layer that is absent everywhere (no thrombus) has no thinnest thickness: null, not the
+    largest float."""
+    run_ok(["idealized", "--wall-thickness-ilt", "0"], tmp_path / "out")
+    layers = {lay["region"]: lay for lay in json.loads((tmp_path / "out" / "report.json").read_text())["layers"]}
+    assert layers["ilt"]["min_thickness"] is None and layers["ilt"]["present_on_rings"] == 0, layers["ilt"]
+    assert abs(layers["media"]["min_thickness"] - 1.0) < 1e-12, layers["media"]

@@ -162,7 +162,9 @@ pub struct Descriptors {
 #[allow(missing_docs)]
 pub struct LayerReport {
     pub region: String,
-    pub min_thickness: f64,
+    /// The thinnest positive thickness on the grid's rays; `None` (null) where the layer is
+    /// absent everywhere.
+    pub min_thickness: Option<f64>,
     pub max_thickness: f64,
     pub present_on_rings: usize,
 }
@@ -468,7 +470,7 @@ fn layers(model: &Model) -> Vec<LayerReport> {
             let rings_with = (0..model.rings().len()).filter(|&k| (0..rays).any(|j| t(k, j) > 0.0)).count();
             LayerReport {
                 region: model.stack().regions()[b].name().to_string(),
-                min_thickness: present.iter().copied().fold(f64::INFINITY, f64::min).min(f64::MAX),
+                min_thickness: present.iter().copied().reduce(f64::min),
                 max_thickness: present.iter().copied().fold(0.0, f64::max),
                 present_on_rings: rings_with,
             }
