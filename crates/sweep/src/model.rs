@@ -1139,16 +1139,7 @@ fn check_fold(
     tol: &Tolerances,
 ) -> Result<(), SweepError> {
     let outer = *stack.boundaries.last().unwrap();
-    let lb = loft.boundary_count();
-    // The grid's own rays (the table's even angles).
-    let m = table.angles() / 2;
-    let mut ring = Vec::new();
-    let rays: Vec<DVec2> = (0..m)
-        .map(|j| {
-            let a = std::f64::consts::TAU * j as f64 / m as f64;
-            DVec2::new(a.cos(), a.sin())
-        })
-        .collect();
+    let rays = grid_rays(table);
     for (k, f) in frames.iter().enumerate() {
         match loft.frame_mode() {
             FrameMode::FixedZ => {
@@ -1174,18 +1165,10 @@ fn check_fold(
                     let r = loft.radius(s[k], outer);
                     (c.x * nu + c.y * nv + r, r)
                 } else {
-                    let pick = if outer + 1 == lb {
-                        table.outer_ring(s[k], 2, &mut ring);
-                        |ring: &[f64], j: usize, _: usize, _: usize| ring[j]
-                    } else {
-                        table.ring(s[k], 2, &mut ring);
-                        |ring: &[f64], j: usize, lb: usize, outer: usize| ring[j * lb + outer]
-                    };
-                    (0..m)
-                        .map(|j| {
-                            let r = pick(&ring, j, lb, outer);
-                            (c.x * nu + c.y * nv + r * (rays[j].x * nu + rays[j].y * nv), r)
-                        })
+                    outer_radii(loft, stack, table, s[k])
+                        .into_iter()
+                        .zip(&rays)
+                        .map(|(r, ray)| (c.x * nu + c.y * nv + r * (ray.x * nu + ray.y * nv), r))
                         .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a })
                 };
                 if kappa * reach >= 1.0 - tol.fold_margin {
@@ -1227,12 +1210,22 @@ fn check_planes(
     Ok(())
 }
 
-/// The outer wall's points in the section plane at s, on the grid's rays.
-fn outer_points(loft: &Loft, stack: &LayerStack, table: &AngleTable, s: f64) -> Vec<DVec2> {
+/// The grid's own rays (the table's even angles), as unit vectors in the section plane.
+fn grid_rays(table: &AngleTable) -> Vec<DVec2> {
+    let m = table.angles() / 2;
+    (0..m)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / m as f64;
+            DVec2::new(a.cos(), a.sin())
+        })
+        .collect()
+}
+
+/// The outer wall's radius at s on each of the grid's rays (the same on all for a round loft).
+fn outer_radii(loft: &Loft, stack: &LayerStack, table: &AngleTable, s: f64) -> Vec<f64> {
     let outer = *stack.boundaries.last().unwrap();
     let lb = loft.boundary_count();
     let m = table.angles() / 2;
-    let c = loft.center(s);
     let mut ring = Vec::new();
     if table.is_round() {
         ring = vec![loft.radius(s, outer); m];
@@ -1242,12 +1235,13 @@ fn outer_points(loft: &Loft, stack: &LayerStack, table: &AngleTable, s: f64) -> 
         table.ring(s, 2, &mut ring);
         ring = (0..m).map(|j| ring[j * lb + outer]).collect();
     }
-    (0..m)
-        .map(|j| {
-            let a = std::f64::consts::TAU * j as f64 / m as f64;
-            c + ring[j] * DVec2::new(a.cos(), a.sin())
-        })
-        .collect()
+    ring
+}
+
+/// The outer wall's points in the section plane at s, on the grid's rays.
+fn outer_points(loft: &Loft, stack: &LayerStack, table: &AngleTable, s: f64) -> Vec<DVec2> {
+    let c = loft.center(s);
+    outer_radii(loft, stack, table, s).into_iter().zip(grid_rays(table)).map(|(r, ray)| c + r * ray).collect()
 }
 
 /// Volumes of the regions of the exact loft: the solid inside boundary b has volume
@@ -1273,13 +1267,7 @@ fn loft_region_volumes(
     let nb = stack.boundaries.len();
     // The grid's rays (the table's even angles): the trapezoid rule on them is already far
     // inside the mesh's own chordal error.
-    let m = table.angles() / 2;
-    let cs: Vec<DVec2> = (0..m)
-        .map(|j| {
-            let a = std::f64::consts::TAU * j as f64 / m as f64;
-            DVec2::new(a.cos(), a.sin())
-        })
-        .collect();
+    let cs = grid_rays(table);
     // Per quadrature point, each region's share, summed into the region volumes in point
     // order (so the sums do not depend on the thread count).
     let parts: Vec<Vec<f64>> = (0..s.len())
