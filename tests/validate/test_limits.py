@@ -127,6 +127,19 @@ def test_budget_follows_the_address_space_limit(tmp_path):
     assert ok.returncode == 0, ok.stderr
 
 
+def test_solids_budget_follows_the_address_space_limit(tmp_path):
+    """Sections with solids (booleans) are checked against the budget too, before any solid is
+    lofted: at edge length 0.1 the two solids of AneuPy's MakeCut sample would need about
+    8 GB (measured 5 kB per lofted vertex); the sample itself fits and succeeds."""
+    from conftest import DATA
+    config = DATA / "sections" / "aneupy_makecut.json"
+    out = tmp_path / "big"
+    proc = run_limited(["sections", "--config", config, "--edge-length", "0.1", "--out", out])
+    check_refused(proc, out, r"edge_length = 0\.1: .*lofted vertices in 2 solids.*ulimit -v")
+    ok = run_limited(["sections", "--config", config, "--out", tmp_path / "ok"])
+    assert ok.returncode == 0, ok.stderr
+
+
 def test_ilt_layers_beyond_the_grading_are_clamped(tmp_path):
     """More elements through the thrombus than the grading uses build the same mesh as the
     graded count: clamped, with a warning in the report."""

@@ -20,6 +20,13 @@ use tetmesh::Element;
 /// margin.
 pub const SURFACE_BYTES_PER_VERTEX: f64 = 1000.0;
 
+/// Bytes of a sections run with solids per lofted vertex (every solid's grid vertices and cap
+/// points): the solids, the booleans' intermediate meshes, their exact checks and the region
+/// files. Measured as above on data/sections/aneupy_makecut.json (two solids, default
+/// formats): 123 MB for 22,624 lofted vertices (edge length 1), 322 MB for 64,320 (0.5),
+/// 896 MB for 176,880 (0.3), 1.98 GB for 400,800 (0.2): 4.9 to 5.4 kB each.
+pub const SOLIDS_BYTES_PER_VERTEX: f64 = 5500.0;
+
 /// Bytes per volume cell on top of the surfaces, by element kind: the mesh (nodes, cells, face
 /// blocks, quality) and its default files (msh, vtu and the face vtps) in memory. Measured as
 /// above on `--volume KIND` runs minus the surface share: tet4 170 to 190 (1.4M and 10.6M

@@ -30,6 +30,7 @@
 //!    self-intersections with its volume and cap area (`check_rewrite`), and write the surfaces
 //!    and report.json.
 
+use crate::budget;
 use crate::names::Named;
 use crate::pipeline::{add_surface, face_name, resolution, Build, RegionSurface};
 use crate::report::{
@@ -84,6 +85,32 @@ struct Solid {
     stations: usize,
 }
 
+/// Refuses a sections run with solids whose memory estimate exceeds the budget (`budget`),
+/// before any solid is sampled: every solid's grid (`sweep::model::grid_estimate`) at the bytes
+/// per lofted vertex the booleans and their checks need (`budget::SOLIDS_BYTES_PER_VERTEX`).
+fn check_memory(
+    built: &[(String, usize, sweep::Loft, sweep::LayerStack)],
+    res: &Resolution,
+    segments_given: bool,
+) -> Result<(), Error> {
+    let mut vertices = 0.0;
+    for (name, _, loft, stack) in built {
+        vertices += sweep::model::grid_estimate(loft, stack, res).map_err(|e| prefix_input(e.into(), name))?.vertices();
+    }
+    let (field, value, fix) = match res.segments {
+        Some(n) if segments_given => ("segments", n.to_string(), "give fewer segments"),
+        _ => ("edge_length", crate::short(res.edge_length), "give a larger edge_length (or fewer, smaller solids)"),
+    };
+    let estimate = budget::Estimate {
+        bytes: vertices * budget::SOLIDS_BYTES_PER_VERTEX * budget::SLACK + budget::FIXED_BYTES,
+        what: format!("{} lofted vertices in {} solids", sweep::model::count(vertices.round()), built.len()),
+        field,
+        value,
+        fix,
+    };
+    budget::check(&estimate, &budget::Budget::system())
+}
+
 /// Lofts every solid. All solids share one segment count around (the largest any of them asks
 /// for, unless --segments fixes it), as the layered pipeline samples every boundary with the
 /// outer wall's count; then a wall built as `outer - lumen` is the same polyhedron as the
@@ -106,7 +133,8 @@ fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Resul
         })
         .collect::<Result<Vec<_>, Error>>()?;
     let mut res = *res;
-    if res.segments.is_none() {
+    let given = res.segments.is_some();
+    if !given {
         let mut n = None;
         for (name, _, loft, stack) in &built {
             let (segments, _, _) =
@@ -115,6 +143,7 @@ fn loft_solids(input: &SolidsInput, res: &Resolution, tol: &Tolerances) -> Resul
         }
         res.segments = n;
     }
+    check_memory(&built, &res, given)?;
     let models = built
         .par_iter()
         .map(|(name, _, loft, stack)| {
@@ -836,7 +865,13 @@ const SAME_SURFACE: f64 = 1e-12;
 /// and free of self-intersections, with its volume and cap area (`before` and `after`, as
 /// (volume, cap area)) unchanged. The steps keep these by construction; checking keeps a bug
 /// from reaching a file.
-fn check_rewrite(m: &TriMesh, before: (f64, f64), after: (f64, f64), field: &str, step: &str) -> Result<(), Error> {
+fn check_rewrite(
+    m: &TriMesh,
+    before: (f64, f64, usize),
+    after: (f64, f64, usize),
+    field: &str,
+    step: &str,
+) -> Result<(), Error> {
     check_closed_oriented(m).map_err(|e| Error::Geometry(format!("{field}: not a closed solid after {step}: {e}")))?;
     if let Some(&(a, b)) = find_self_intersections(m, 1).first() {
         return Err(Error::Geometry(format!("{field}: triangles {a} and {b} intersect after {step}")));
@@ -846,10 +881,18 @@ fn check_rewrite(m: &TriMesh, before: (f64, f64), after: (f64, f64), field: &str
     // the origin, so far from the origin (many solids side by side) the volume's allowance
     // grows with the cap area times the mesh's size, not with the volume alone.
     let size = m.bounds().map_or(0.0, |(lo, hi)| lo.abs().max(hi.abs()).max_element());
-    if changed(after.0, before.0, before.0.abs() + before.1 * size) || changed(after.1, before.1, before.1.abs()) {
+    // A sum of n positive areas is exact to n eps of itself (each area to a few eps), which
+    // passes the 1e-12 of SAME_SURFACE at some 10^4 cap triangles (edge length 0.2).
+    let area_scale = before.1.abs() * (1.0 + (before.2 + after.2) as f64 * f64::EPSILON / SAME_SURFACE);
+    if changed(after.0, before.0, before.0.abs() + before.1 * size) || changed(after.1, before.1, area_scale) {
         return Err(Error::Geometry(format!(
-            "{field}: volume {} and cap area {} became {} and {} after {step}",
-            before.0, before.1, after.0, after.1
+            "{field}: volume {} and cap area {} became {} and {} after {step} (changes of {:.1e} and {:.1e}, relative)",
+            before.0,
+            before.1,
+            after.0,
+            after.1,
+            (after.0 - before.0) / before.0,
+            (after.1 - before.1) / before.1
         )));
     }
     Ok(())
@@ -997,15 +1040,16 @@ fn combine(
     let region_ids: Vec<Region> = regions.iter().map(|(r, _)| *r).collect();
     // Steps 5 and 7 rewrite triangles but never the surface: what each must keep.
     let measure = |m: &TriMesh, cap: &dyn Fn(u32) -> bool| {
-        let caps = m.triangles.iter().zip(&m.face_ids).filter(|(_, &f)| cap(f)).map(|(t, _)| m.triangle_area(t));
-        (m.signed_volume(), caps.sum::<f64>())
+        let caps: Vec<f64> =
+            m.triangles.iter().zip(&m.face_ids).filter(|(_, &f)| cap(f)).map(|(t, _)| m.triangle_area(t)).collect();
+        (m.signed_volume(), caps.iter().sum::<f64>(), caps.len())
     };
     let source_is_cap = |g: u32| {
         let s = solids.partition_point(|s| s.first <= g) - 1;
         matches!(solids[s].kind[(g - solids[s].first) as usize], FaceTag::Inlet(_) | FaceTag::Outlet(_))
     };
     let tag_is_cap = |f: u32| matches!(FaceTag::from_id(f), Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)));
-    let before: Vec<(f64, f64)> = meshes.iter().map(|m| measure(m, &source_is_cap)).collect();
+    let before: Vec<(f64, f64, usize)> = meshes.iter().map(|m| measure(m, &source_is_cap)).collect();
     let removed = csg::cleanup::remove_rim_splits(&mut meshes, &sources_of(solids), tol);
     for (i, m) in meshes.iter().enumerate() {
         check_rewrite(m, before[i], measure(m, &source_is_cap), &fields[i], "its rim splits were removed")?;
