@@ -140,6 +140,18 @@ def test_solids_budget_follows_the_address_space_limit(tmp_path):
     assert ok.returncode == 0, ok.stderr
 
 
+def test_descriptor_solve_is_checked_before_it_samples(tmp_path):
+    """A sac by descriptors is solved by sampling the model several times; the budget is checked
+    on the solve's first loft, so a run far beyond it is refused at once (it took a minute of
+    sampling before), and the same request at the default edge length succeeds."""
+    out = tmp_path / "big"
+    args = ["idealized", "--d-max", "50", "--l-aaa", "70"]
+    proc = run_limited(args + ["--edge-length", "0.05", "--out", out], timeout=10)
+    check_refused(proc, out, r"edge_length = 0\.05: .*surface vertices.*ulimit -v")
+    ok = run_limited(args + ["--out", tmp_path / "ok"])
+    assert ok.returncode == 0, ok.stderr
+
+
 def test_ilt_layers_beyond_the_grading_are_clamped(tmp_path):
     """More elements through the thrombus than the grading uses build the same mesh as the
     graded count: clamped, with a warning in the report."""

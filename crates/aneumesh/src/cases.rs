@@ -127,6 +127,18 @@ fn descriptor_case(a: &Idealized, p: &IdealizedParams, o: &Options) -> Result<Ca
         req.length = req.length.max(sweep::by_descriptors::min_length(&r).ceil());
     }
     let res = crate::pipeline::resolution(o);
+    // The solve samples the model several times at the run's resolution: the budget is checked
+    // on its first loft before it starts, as the pipeline checks a loft before sampling it.
+    let first = sweep::by_descriptors::initial_loft(&req, o.interp)?;
+    let guess = Case {
+        mode: "idealized",
+        inputs: json!({}),
+        loft: first,
+        stack: a.regions.stack(),
+        names: a.regions,
+        warnings: Vec::new(),
+    };
+    crate::pipeline::check_case_memory(&guess, o)?;
     let (loft, r) = sweep::by_descriptors::sac_from_descriptors(&req, o.interp, &res)?;
     let inputs = json!({
         "by_descriptors": {

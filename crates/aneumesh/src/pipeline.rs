@@ -263,6 +263,13 @@ fn check_memory(case: &Case, o: &Options, res: &Resolution, volume: Option<&tetm
     budget::check(&estimate, &budget::Budget::system())
 }
 
+/// [`check_memory`] of a case at the options' resolution and volume mesh, for a case checked
+/// before the pipeline gets it (the descriptor solve's first loft).
+pub(crate) fn check_case_memory(case: &Case, o: &Options) -> Result<()> {
+    let volume = o.volume.map(|kind| volume_options(o, kind)).transpose()?;
+    check_memory(case, o, &resolution(o), volume.as_ref())
+}
+
 /// The elements through the thrombus the mesher will use, estimated from the stations before
 /// the model is sampled (their largest thickness bounds the sampled one's: the default
 /// interpolant does not overshoot): the given count or the graded default, never more than the

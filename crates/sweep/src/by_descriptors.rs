@@ -569,6 +569,14 @@ fn measure(loft: &Loft, res: &Resolution) -> Result<Descriptors, SweepError> {
     Ok(descriptors(&model))
 }
 
+/// The loft the solve of [`sac_from_descriptors`] starts from (the span of the continuous
+/// profile): its grid is the size of every model the solve samples, to within the span's small
+/// correction, so a caller can check a memory budget against it before the solve.
+pub fn initial_loft(req: &DescriptorRequest, interp: Interp) -> Result<Loft, SweepError> {
+    let r = resolve(req)?;
+    sac_loft(&r, req, continuous_span_factor(&r) * r.l_aaa, interp)
+}
+
 /// A straight idealized sac (centerline along z, from 0 to `req.length`) with the five-boundary
 /// stack of `cases::idealized` (lumen, thrombus/intima, intima/media, media/adventitia, outer),
 /// so `RegionSet::stack()` applies unchanged.
