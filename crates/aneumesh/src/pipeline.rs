@@ -359,6 +359,11 @@ fn formats(o: &Options) -> Result<Vec<Format>> {
             return Err(Error::Input(format!("formats = {f}: a volume format needs --volume tet4|tet10|hex8")));
         }
     }
+    if o.volume == Some(tetmesh::Element::Tet10) && formats.contains(&Format::Foam) {
+        return Err(Error::Input(
+            "formats = foam with volume = tet10: OpenFOAM meshes are linear polyhedra, so a quadratic tetrahedron cannot be one; use --volume tet4 or hex8 for foam".into(),
+        ));
+    }
     Ok(formats)
 }
 
@@ -523,12 +528,28 @@ fn add_volume(
                 }
                 continue;
             }
+            Format::Foam => {
+                files.extend(add_foam(out, vm, &names)?);
+                continue;
+            }
             _ => continue,
         };
         out.add(name, bytes.map_err(|e| writing(name)(&e))?);
         files.push(name.to_string());
     }
     Ok(files)
+}
+
+/// The OpenFOAM case files (`constant/polyMesh/*`, `system/controlDict`) into `out`.
+fn add_foam(out: &mut OutputSet, vm: &VolumeMesh, names: &aneumesh_io::volume::Names) -> Result<Vec<String>> {
+    let files = aneumesh_io::volume::foam(vm, names).map_err(|e| writing("constant/polyMesh")(&e))?;
+    Ok(files
+        .into_iter()
+        .map(|(name, text)| {
+            out.add(&name, text.into_bytes());
+            name
+        })
+        .collect())
 }
 
 /// Encodes one region surface in each surface format of `formats` into `out` and returns the

@@ -20,11 +20,13 @@ pub struct OutputSet {
 /// Why a file was not added to an [`OutputSet`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum FileNameError {
-    /// The name is empty, `.` or `..`, or contains a path separator (`/` or `\`) or a NUL byte.
+    /// A part of the name (between `/`s) is empty, `.` or `..`, or contains `\` or a NUL byte.
     ///
-    /// How to fix: give a plain file name; the directory is given to `commit`.
+    /// How to fix: give a plain file name, or plain folder names and a file name joined by
+    /// `/`; the directory is given to `commit`.
     NotPlain { name: String },
-    /// A file of this name was added before; the second would silently replace the first.
+    /// A file of this name was added before (the second would silently replace the first), or
+    /// the name is a folder of a file added before, or the reverse.
     ///
     /// How to fix: give every file of a run its own name (two regions with one name, say).
     Duplicate { name: String },
@@ -34,9 +36,11 @@ impl std::fmt::Display for FileNameError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             FileNameError::NotPlain { name } => {
-                write!(f, "OutputSet::add: {name:?} is not a plain file name (no directories allowed)")
+                write!(f, "OutputSet::add: {name:?} is not a plain relative file name (no `.`, `..`, `\\` or empty parts)")
             }
-            FileNameError::Duplicate { name } => write!(f, "OutputSet::add: {name:?} was added twice"),
+            FileNameError::Duplicate { name } => {
+                write!(f, "OutputSet::add: {name:?} was added twice, or as a file and a folder")
+            }
         }
     }
 }
@@ -52,10 +56,13 @@ impl OutputSet {
         Self::default()
     }
 
-    /// Adds a file, `file_name` relative to the directory given to [`OutputSet::commit`].
+    /// Adds a file, `file_name` relative to the directory given to [`OutputSet::commit`]:
+    /// a plain name, or plain names joined by `/` for a file in sub-folders (an OpenFOAM case's
+    /// `constant/polyMesh/points`), which `commit` creates.
     ///
-    /// A name that is empty, `.` or `..`, contains a path separator (`/` or `\`) or a NUL
-    /// byte, or was already added is refused: the file is not staged, and the first refusal is
+    /// A name with a part that is empty, `.` or `..`, or contains `\` or a NUL byte, a name
+    /// that was already added, and a name that is a folder of another file's (or the reverse)
+    /// is refused: the file is not staged, and the first refusal is
     /// kept for [`OutputSet::commit`] to report (and [`OutputSet::refused`] to show). A
     /// duplicate would otherwise mean one region's file silently replaces another's. Names
     /// differing only in case are accepted, although they collide on case-insensitive file
@@ -68,10 +75,13 @@ impl OutputSet {
 
     /// [`OutputSet::add`], returning a refusal instead of keeping it for `commit`.
     pub fn try_add(&mut self, file_name: &str, bytes: Vec<u8>) -> Result<(), FileNameError> {
-        if file_name.is_empty() || file_name == "." || file_name == ".." || file_name.contains(['/', '\\', '\0']) {
+        let plain = |p: &str| !p.is_empty() && p != "." && p != ".." && !p.contains(['\\', '\0']);
+        if !file_name.split('/').all(plain) {
             return Err(FileNameError::NotPlain { name: file_name.to_string() });
         }
-        if self.files.iter().any(|(n, _)| n == file_name) {
+        // `a/b` beside `a` would need `a` to be a file and a folder at once.
+        let nested = |outer: &str, inner: &str| inner.strip_prefix(outer).is_some_and(|r| r.starts_with('/'));
+        if self.files.iter().any(|(n, _)| n == file_name || nested(n, file_name) || nested(file_name, n)) {
             return Err(FileNameError::Duplicate { name: file_name.to_string() });
         }
         self.files.push((file_name.to_string(), bytes));
@@ -129,13 +139,17 @@ impl OutputSet {
         clean_stale_temps(dir);
         let seq = COMMIT_SEQ.fetch_add(1, Ordering::Relaxed);
         let tok = token();
-        let stage_name = |name: &str, kind: &str| dir.join(format!(".{name}.aneumesh-{tok}-{seq}.{kind}"));
+        // A file in sub-folders is staged in its own folder, where its rename is atomic.
+        let stage_name = |name: &str, kind: &str| {
+            let (folder, base) = name.rsplit_once('/').unwrap_or(("", name));
+            dir.join(folder).join(format!(".{base}.aneumesh-{tok}-{seq}.{kind}"))
+        };
 
-        // Step 1: write every temporary.
+        // Step 1: write every temporary (sub-folders are created and stay on failure).
         let mut temps: Vec<PathBuf> = Vec::with_capacity(self.files.len());
         for (name, bytes) in &self.files {
             let tmp = stage_name(name, "tmp");
-            if let Err(e) = write_new(&tmp, bytes) {
+            if let Err(e) = create_parent(&tmp).and_then(|_| write_new(&tmp, bytes)) {
                 remove_all(&temps);
                 return Err(with_context(e, format!("cannot write {}", tmp.display())));
             }
@@ -187,6 +201,14 @@ impl OutputSet {
         }
         sync_dir(dir);
         Ok(done.into_iter().map(|d| d.target).collect())
+    }
+}
+
+/// Creates the folder of `path` if it is missing (for files in sub-folders).
+fn create_parent(path: &Path) -> io::Result<()> {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => fs::create_dir_all(p),
+        _ => Ok(()),
     }
 }
 
@@ -475,11 +497,15 @@ fn check_replaceable(dir: &Path) -> io::Result<bool> {
     };
     let mut names = std::collections::BTreeSet::new();
     collect_strings(&report, &mut names);
-    let mut foreign: Vec<&str> = entries
-        .iter()
-        .filter(|(n, is_file)| !(*is_file && (KNOWN_EXTRA.contains(&n.as_str()) || names.contains(n.as_str()))))
-        .map(|(n, _)| n.as_str())
-        .collect();
+    let ours = |n: &str, is_file: bool| {
+        if is_file {
+            KNOWN_EXTRA.contains(&n) || names.contains(n)
+        } else {
+            folder_is_ours(&dir.join(n), n, &names, 0)
+        }
+    };
+    let mut foreign: Vec<&str> =
+        entries.iter().filter(|(n, is_file)| !ours(n, *is_file)).map(|(n, _)| n.as_str()).collect();
     if !foreign.is_empty() {
         foreign.sort_unstable();
         let shown: Vec<&str> = foreign.iter().take(5).copied().collect();
@@ -494,11 +520,43 @@ fn check_replaceable(dir: &Path) -> io::Result<bool> {
     Ok(true)
 }
 
+/// The deepest sub-folder of a run that [`folder_is_ours`] looks into (an OpenFOAM case's
+/// `constant/polyMesh` is two deep).
+const MAX_RUN_DEPTH: usize = 4;
+
+/// Whether the sub-folder `path` (`rel` relative to the run) is a run's own: not empty, and
+/// holding only files whose relative paths the report names and such folders. Links are
+/// neither (never followed), and folders deeper than [`MAX_RUN_DEPTH`] are foreign.
+fn folder_is_ours(path: &Path, rel: &str, names: &std::collections::BTreeSet<&str>, depth: usize) -> bool {
+    if depth >= MAX_RUN_DEPTH {
+        return false;
+    }
+    let Ok(rd) = fs::read_dir(path) else { return false };
+    let mut any = false;
+    for e in rd {
+        let Ok(e) = e else { return false };
+        let (Some(name), Ok(t)) = (e.file_name().to_str().map(str::to_string), e.file_type()) else { return false };
+        let sub = format!("{rel}/{name}");
+        let ok = if t.is_file() {
+            names.contains(sub.as_str())
+        } else {
+            t.is_dir() && folder_is_ours(&e.path(), &sub, names, depth + 1)
+        };
+        if !ok {
+            return false;
+        }
+        any = true;
+    }
+    any
+}
+
 fn collect_strings<'a>(v: &'a serde_json::Value, out: &mut std::collections::BTreeSet<&'a str>) {
     match v {
         serde_json::Value::String(s) => {
-            // Files are named by their plain name (or a path whose last part is it).
+            // Files are named by their plain name (or a path whose last part is it); files in
+            // sub-folders by their path relative to the run.
             out.insert(s.rsplit(['/', '\\']).next().unwrap_or(s));
+            out.insert(s);
         }
         serde_json::Value::Array(a) => a.iter().for_each(|x| collect_strings(x, out)),
         serde_json::Value::Object(m) => m.values().for_each(|x| collect_strings(x, out)),
@@ -595,7 +653,7 @@ impl RunDir {
         }
         for (name, bytes) in &files.files {
             let p = self.staging.join(name);
-            write_new(&p, bytes).map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
+            create_parent(&p).and_then(|_| write_new(&p, bytes)).map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
         }
         sync_dir(&self.staging);
         // The target may have changed since `prepare` (another run into it): check again.

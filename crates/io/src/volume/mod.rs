@@ -1,6 +1,6 @@
 //! Volume mesh formats: Gmsh MSH 4.1 and 2.2, VTK XML UnstructuredGrid (`.vtu`) with one
 //! PolyData file (`.vtp`) per tagged face as SimVascular and svMultiPhysics read them, legacy
-//! VTK, and Abaqus INP.
+//! VTK, Abaqus INP, and OpenFOAM's `constant/polyMesh`.
 //!
 //! Every writer is a pure function from a [`VolumeMesh`] to bytes, like the surface writers of
 //! this crate, and prints `f64` values with the same shortest round-trip formatting, so the
@@ -36,11 +36,13 @@ use crate::default_face_name;
 use aneumesh_core::{CellKind, FaceKind, Region, VolumeMesh};
 use std::fmt;
 
+mod foam;
 mod inp;
 mod msh;
 mod owner;
 mod vtk;
 
+pub use foam::{foam, patch_type, FoamError, FOAM_FILES};
 pub use inp::{inp, InpHexType};
 pub use msh::{msh22, msh41};
 pub use owner::{cell_faces, face_owners, FaceOwner};

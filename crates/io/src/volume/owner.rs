@@ -59,7 +59,7 @@ fn sorted(c: &Corners) -> Corners {
 
 /// `Some(true)` if `b` is `a` rotated, `Some(false)` if it is `a` reversed and rotated, `None`
 /// otherwise (a quad with the same corners in a crossed order). Both hold the same node set.
-fn cyclic_match(a: &[u32], b: &[u32]) -> Option<bool> {
+pub(crate) fn cyclic_match(a: &[u32], b: &[u32]) -> Option<bool> {
     let n = a.len();
     let p = b.iter().position(|&x| x == a[0])?;
     if (0..n).all(|i| a[i] == b[(p + i) % n]) {

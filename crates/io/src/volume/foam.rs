@@ -1,0 +1,521 @@
+//! OpenFOAM's `constant/polyMesh` (ASCII), written directly instead of through `gmshToFoam`.
+//!
+//! OpenFOAM stores a mesh as faces, not cells: `points`, `faces` (each a polygon of point
+//! labels), `owner` (the cell each face belongs to) and `neighbour` (the cell on the other
+//! side, internal faces only), `boundary` (the patches: runs of boundary faces), and the zones
+//! (`cellZones`, `faceZones`: named subsets). Labels are 0-based. The steps, in order:
+//!
+//! 1. Every face of every cell ([`super::cell_faces`], outward) is keyed by its sorted corners
+//!    and the keys sorted, so the faces a mesh shares are neighbours in that order: no floating
+//!    point and no hashing, as in [`super::face_owners`]. A key found twice is an internal face
+//!    (the two cells must see it in opposite orders, else one is inverted), once a boundary
+//!    face, more often a non-conforming mesh (an error).
+//! 2. Internal faces: owner = the lower cell number (global cell order), neighbour = the higher,
+//!    nodes in the owner's outward order, so the normal points from owner to neighbour as
+//!    OpenFOAM requires. They are sorted by (owner, neighbour), OpenFOAM's upper-triangular
+//!    order.
+//! 3. Boundary faces follow, grouped into one patch per face tag (by tag id; within a patch by
+//!    owner). Every boundary face must carry a tag (an untagged one is a mesher bug, refused).
+//!    Inlets and outlets are `patch`, every other tag `wall` ([`patch_type`]).
+//! 4. A tagged face that is internal (an interface such as `lumen_wall` between lumen and wall)
+//!    goes into the face zone of its tag, with `flipMap` true where the face's owner-to-
+//!    neighbour normal is opposite to the tagged face's, so the zone is oriented as the tag is:
+//!    out of the region it encloses. One cell zone per region, named by the region.
+//!
+//! Points are written in metres, the unit every OpenFOAM solver's dictionaries assume (our
+//! meshes are in millimetres: each coordinate is divided by 1000). `transformPoints -scale 1000`
+//! gives millimetres back. OpenFOAM meshes are linear polyhedra, so quadratic tetrahedra are
+//! refused ([`FoamError::Quadratic`]).
+
+use super::owner::cyclic_match;
+use super::{cell_faces, check_names, check_structure, corner_count, Names, VolumeError};
+use crate::num::{push_f64, push_int};
+use aneumesh_core::{CellKind, FaceTag, VolumeMesh};
+use std::fmt;
+
+/// The files [`foam`] writes, relative to the case folder, in the order it returns them.
+pub const FOAM_FILES: [&str; 10] = [
+    "constant/polyMesh/points",
+    "constant/polyMesh/faces",
+    "constant/polyMesh/owner",
+    "constant/polyMesh/neighbour",
+    "constant/polyMesh/boundary",
+    "constant/polyMesh/cellZones",
+    "constant/polyMesh/faceZones",
+    "system/controlDict",
+    "system/fvSchemes",
+    "system/fvSolution",
+];
+
+/// Why a mesh cannot be written as an OpenFOAM polyMesh.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FoamError {
+    /// What every volume writer checks ([`super::validate`]).
+    Volume(VolumeError),
+    /// The mesh has cells of a quadratic kind.
+    ///
+    /// How to fix: OpenFOAM meshes are linear polyhedra; mesh with tet4 or hex8.
+    Quadratic { kind: CellKind },
+    /// A cell has a face that repeats a node (a degenerate cell).
+    ///
+    /// How to fix: this is a mesher bug; collapsed cells must be dropped or turned into wedges.
+    DegenerateCell { cell: usize },
+    /// A face is shared by more than two cells, or two cells see it in the same orientation
+    /// (one of them inverted): the mesh does not conform.
+    ///
+    /// How to fix: this is a mesher bug.
+    NonConforming { corners: Vec<u32>, cells: Vec<usize> },
+    /// A boundary face (a face of one cell only) carries no face tag, so it has no patch.
+    ///
+    /// How to fix: this is a mesher bug; every boundary face must be tagged.
+    UntaggedBoundary { cell: usize, corners: Vec<u32> },
+    /// Two tagged faces have the same corners.
+    ///
+    /// How to fix: this is a mesher bug; tag every face once.
+    DuplicateTaggedFace { face: usize, corners: Vec<u32> },
+    /// More faces than OpenFOAM's 32-bit labels number.
+    TooLarge { faces: usize },
+}
+
+impl fmt::Display for FoamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FoamError::Volume(e) => e.fmt(f),
+            FoamError::Quadratic { kind } => write!(
+                f,
+                "the mesh has {kind:?} cells; OpenFOAM meshes are linear polyhedra (mesh with tet4 or hex8)"
+            ),
+            FoamError::DegenerateCell { cell } => write!(f, "cell {cell} has a face that repeats a node"),
+            FoamError::NonConforming { corners, cells } => write!(
+                f,
+                "the face with corner nodes {corners:?} is shared by cells {cells:?}, which is not one face between two cells of opposite orientations; the mesh does not conform"
+            ),
+            FoamError::UntaggedBoundary { cell, corners } => write!(
+                f,
+                "cell {cell} has a boundary face (corner nodes {corners:?}) without a face tag; every boundary face needs a tag to be in a patch"
+            ),
+            FoamError::DuplicateTaggedFace { face, corners } => {
+                write!(f, "tagged face {face} (corner nodes {corners:?}) repeats an earlier tagged face")
+            }
+            FoamError::TooLarge { faces } => {
+                write!(f, "{faces} faces exceed OpenFOAM's 32-bit labels; coarsen the mesh")
+            }
+        }
+    }
+}
+
+impl std::error::Error for FoamError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            FoamError::Volume(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<VolumeError> for FoamError {
+    fn from(e: VolumeError) -> Self {
+        FoamError::Volume(e)
+    }
+}
+
+/// The OpenFOAM patch type of a face tag: `patch` for inlets and outlets (and tags we do not
+/// know), where a CFD set-up puts its inflow and outflow conditions; `wall` for every other
+/// surface (the lumen wall, the outer wall, interfaces on the boundary, and the extensions'
+/// tube surfaces), which wall functions and `wallDist` recognise.
+pub fn patch_type(face_id: u32) -> &'static str {
+    match FaceTag::from_id(face_id) {
+        Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)) | None => "patch",
+        Some(_) => "wall",
+    }
+}
+
+/// Corner nodes of a face padded with `NONE`; sorting puts the padding last.
+type Corners = [u32; 4];
+const NONE: u32 = u32::MAX;
+
+fn corners_of(c: &Corners) -> Vec<u32> {
+    c.iter().copied().filter(|&v| v != NONE).collect()
+}
+
+fn key(c: &Corners) -> Corners {
+    let mut k = *c;
+    k.sort_unstable();
+    k
+}
+
+/// One face of the polyMesh: nodes in the owner's outward order, owner, neighbour (`None` on
+/// the boundary), and the tagged face it is, if any.
+#[derive(Clone, Copy, Debug)]
+struct Face {
+    nodes: Corners,
+    owner: u32,
+    neighbour: Option<u32>,
+    tag: Option<(u32, bool)>,
+}
+
+/// The polyMesh's faces in file order: internal faces (upper-triangular), then boundary faces
+/// by patch; and the patches as (face id, first face, face count).
+struct Faces {
+    faces: Vec<Face>,
+    internal: usize,
+    patches: Vec<(u32, usize, usize)>,
+}
+
+/// Step 1: every cell face as (key, cell, outward corners), sorted by key then cell.
+fn all_cell_faces(m: &VolumeMesh) -> Result<Vec<(Corners, u32, Corners)>, FoamError> {
+    let mut out = Vec::with_capacity(m.cells.iter().map(|b| b.region.len() * cell_faces(b.kind).len()).sum());
+    let mut cell = 0u32;
+    for b in &m.cells {
+        if b.kind == CellKind::Tet10 {
+            return Err(FoamError::Quadratic { kind: b.kind });
+        }
+        for c in b.conn.chunks_exact(b.kind.nodes()) {
+            for local in cell_faces(b.kind) {
+                let mut f = [NONE; 4];
+                for (slot, &i) in f.iter_mut().zip(local.iter()) {
+                    *slot = c[i];
+                }
+                let k = key(&f);
+                if k.windows(2).any(|w| w[0] == w[1] && w[0] != NONE) {
+                    return Err(FoamError::DegenerateCell { cell: cell as usize });
+                }
+                out.push((k, cell, f));
+            }
+            cell += 1;
+        }
+    }
+    out.sort_unstable();
+    Ok(out)
+}
+
+/// The tagged faces as (key, face id, corners, global face number), sorted by key; a repeated
+/// key is refused.
+fn tagged_faces(m: &VolumeMesh) -> Result<Vec<(Corners, u32, Corners, usize)>, FoamError> {
+    let mut out = Vec::with_capacity(m.face_count());
+    for b in &m.faces {
+        let k = corner_count(b.kind);
+        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
+            let mut c = [NONE; 4];
+            c[..k].copy_from_slice(&f[..k]);
+            out.push((key(&c), id, c, out.len()));
+        }
+    }
+    out.sort_unstable();
+    if let Some(w) = out.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(FoamError::DuplicateTaggedFace { face: w[1].3, corners: corners_of(&w[1].2) });
+    }
+    Ok(out)
+}
+
+/// The tag of a face with key `k`, and whether the tagged face's orientation is opposite to
+/// `nodes` (OpenFOAM's `flipMap`).
+fn tag_of(tagged: &[(Corners, u32, Corners, usize)], k: &Corners, nodes: &Corners) -> Option<(u32, bool)> {
+    let i = tagged.binary_search_by(|t| t.0.cmp(k)).ok()?;
+    let (_, id, c, _) = &tagged[i];
+    let n = corners_of(c).len();
+    Some((*id, cyclic_match(&c[..n], &nodes[..n]) != Some(true)))
+}
+
+/// Steps 1 to 3: the faces in file order and the patches.
+fn build_faces(m: &VolumeMesh) -> Result<Faces, FoamError> {
+    let all = all_cell_faces(m)?;
+    let tagged = tagged_faces(m)?;
+    let mut internal = Vec::new();
+    let mut boundary = Vec::new();
+    let mut i = 0;
+    while i < all.len() {
+        let k = all[i].0;
+        let j = i + all[i..].iter().take_while(|e| e.0 == k).count();
+        let group = &all[i..j];
+        let (_, owner, nodes) = group[0];
+        let n = corners_of(&nodes).len();
+        let conforming = match group {
+            [_] => true,
+            [a, b] => a.1 != b.1 && cyclic_match(&a.2[..n], &b.2[..n]) == Some(false),
+            _ => false,
+        };
+        if !conforming {
+            return Err(FoamError::NonConforming {
+                corners: corners_of(&nodes),
+                cells: group.iter().map(|e| e.1 as usize).collect(),
+            });
+        }
+        let tag = tag_of(&tagged, &k, &nodes);
+        if let [_, b] = group {
+            internal.push(Face { nodes, owner, neighbour: Some(b.1), tag });
+        } else if tag.is_none() {
+            return Err(FoamError::UntaggedBoundary { cell: owner as usize, corners: corners_of(&nodes) });
+        } else {
+            boundary.push(Face { nodes, owner, neighbour: None, tag });
+        }
+        i = j;
+    }
+    // Keys sort nodes, not cells: order by cells now (the sort is stable, so the key order
+    // decides between two faces of the same cells, and the result depends on the mesh alone).
+    internal.sort_by_key(|f| (f.owner, f.neighbour));
+    boundary.sort_by_key(|f| (f.tag.map(|t| t.0), f.owner));
+    let start = internal.len();
+    let mut patches: Vec<(u32, usize, usize)> = Vec::new();
+    for (i, f) in boundary.iter().enumerate() {
+        let id = f.tag.map_or(0, |t| t.0);
+        match patches.last_mut() {
+            Some(p) if p.0 == id => p.2 += 1,
+            _ => patches.push((id, start + i, 1)),
+        }
+    }
+    let mut faces = internal;
+    faces.extend(boundary);
+    if faces.len() > i32::MAX as usize {
+        return Err(FoamError::TooLarge { faces: faces.len() });
+    }
+    Ok(Faces { faces, internal: start, patches })
+}
+
+/// OpenFOAM's file header: `FoamFile` with the format, class and object, and a note.
+fn header(out: &mut String, class: &str, location: &str, object: &str, note: Option<&str>) {
+    out.push_str("/*--------------------------------*- C++ -*----------------------------------*\\\n");
+    out.push_str("  Written by aneumesh: OpenFOAM polyMesh, ASCII\n");
+    out.push_str("\\*---------------------------------------------------------------------------*/\n");
+    out.push_str("FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       ");
+    out.push_str(class);
+    out.push_str(";\n");
+    if let Some(n) = note {
+        out.push_str("    note        \"");
+        out.push_str(n);
+        out.push_str("\";\n");
+    }
+    out.push_str("    location    \"");
+    out.push_str(location);
+    out.push_str("\";\n    object      ");
+    out.push_str(object);
+    out.push_str(";\n}\n\n");
+}
+
+const MESH: &str = "constant/polyMesh";
+
+fn points_file(m: &VolumeMesh) -> String {
+    let mut out = String::with_capacity(512 + 64 * m.nodes.len());
+    header(&mut out, "vectorField", MESH, "points", None);
+    out.push_str("// Units: metres (aneumesh's millimetres / 1000). For millimetres run\n");
+    out.push_str("// transformPoints -scale 1000 (OpenFOAM v1912 and later).\n\n");
+    push_int(&mut out, m.nodes.len());
+    out.push_str("\n(\n");
+    for p in &m.nodes {
+        out.push('(');
+        for (i, x) in p.to_array().into_iter().enumerate() {
+            if i > 0 {
+                out.push(' ');
+            }
+            push_f64(&mut out, x / 1000.0);
+        }
+        out.push_str(")\n");
+    }
+    out.push_str(")\n");
+    out
+}
+
+fn faces_file(f: &Faces) -> String {
+    let mut out = String::with_capacity(512 + 24 * f.faces.len());
+    header(&mut out, "faceList", MESH, "faces", None);
+    push_int(&mut out, f.faces.len());
+    out.push_str("\n(\n");
+    for face in &f.faces {
+        let c = corners_of(&face.nodes);
+        push_int(&mut out, c.len());
+        out.push('(');
+        for (i, v) in c.iter().enumerate() {
+            if i > 0 {
+                out.push(' ');
+            }
+            push_int(&mut out, v);
+        }
+        out.push_str(")\n");
+    }
+    out.push_str(")\n");
+    out
+}
+
+/// A `labelList` file (owner, neighbour).
+fn label_file(object: &str, note: &str, labels: impl ExactSizeIterator<Item = u32>) -> String {
+    let mut out = String::with_capacity(512 + 8 * labels.len());
+    header(&mut out, "labelList", MESH, object, Some(note));
+    push_int(&mut out, labels.len());
+    out.push_str("\n(\n");
+    for l in labels {
+        push_int(&mut out, l);
+        out.push('\n');
+    }
+    out.push_str(")\n");
+    out
+}
+
+fn boundary_file(f: &Faces, names: &Names) -> String {
+    let mut out = String::with_capacity(512 + 160 * f.patches.len());
+    header(&mut out, "polyBoundaryMesh", MESH, "boundary", None);
+    push_int(&mut out, f.patches.len());
+    out.push_str("\n(\n");
+    for &(id, start, count) in &f.patches {
+        let t = patch_type(id);
+        out.push_str("    ");
+        out.push_str(&(names.face)(id));
+        out.push_str("\n    {\n        type            ");
+        out.push_str(t);
+        out.push_str(";\n");
+        if t == "wall" {
+            out.push_str("        inGroups        List<word> 1(wall);\n");
+        }
+        out.push_str("        nFaces          ");
+        push_int(&mut out, count);
+        out.push_str(";\n        startFace       ");
+        push_int(&mut out, start);
+        out.push_str(";\n    }\n");
+    }
+    out.push_str(")\n");
+    out
+}
+
+/// A zones file: `(name, labels, flips)` per zone; `flips` only for face zones.
+fn zones_file(class: &str, object: &str, zones: &[(String, Vec<u32>, Option<Vec<bool>>)]) -> String {
+    let mut out = String::with_capacity(512 + zones.iter().map(|z| 12 * z.1.len()).sum::<usize>());
+    header(&mut out, class, MESH, object, None);
+    push_int(&mut out, zones.len());
+    out.push_str("\n(\n");
+    let (kind, list) = if object == "cellZones" { ("cellZone", "cellLabels") } else { ("faceZone", "faceLabels") };
+    for (name, labels, flips) in zones {
+        out.push_str(name);
+        out.push_str("\n{\n    type ");
+        out.push_str(kind);
+        out.push_str(";\n");
+        push_list(&mut out, list, "label", labels.iter().map(|l| l.to_string()));
+        if let Some(flips) = flips {
+            push_list(&mut out, "flipMap", "bool", flips.iter().map(|&b| if b { "1" } else { "0" }.to_string()));
+        }
+        out.push_str("}\n");
+    }
+    out.push_str(")\n");
+    out
+}
+
+/// A dictionary entry `key List<type> n ( ... );`, ten values a line.
+fn push_list(out: &mut String, key: &str, ty: &str, values: impl ExactSizeIterator<Item = String>) {
+    out.push_str(key);
+    out.push_str(" List<");
+    out.push_str(ty);
+    out.push_str("> ");
+    push_int(out, values.len());
+    out.push_str("\n(\n");
+    for (i, v) in values.enumerate() {
+        out.push_str(&v);
+        out.push(if i % 10 == 9 { '\n' } else { ' ' });
+    }
+    out.push_str("\n)\n;\n");
+}
+
+/// A minimal `system/controlDict`, so that `checkMesh -case <folder>` and the other mesh
+/// utilities run on the folder as it is; a solver set-up replaces it.
+fn control_dict() -> String {
+    let mut out = String::new();
+    header(&mut out, "dictionary", "system", "controlDict", None);
+    out.push_str("// Enough for checkMesh and the other mesh utilities; a solver set-up replaces it.\n");
+    out.push_str("startFrom       startTime;\nstartTime       0;\nstopAt          endTime;\nendTime         1;\n");
+    out.push_str("deltaT          1;\nwriteControl    timeStep;\nwriteInterval   1;\nwriteFormat     ascii;\n");
+    out
+}
+
+/// Minimal `system/fvSchemes` and `system/fvSolution`: checkMesh builds the finite-volume
+/// mesh, which reads both; a solver set-up replaces them.
+fn fv_schemes() -> String {
+    let mut out = String::new();
+    header(&mut out, "dictionary", "system", "fvSchemes", None);
+    out.push_str("// Enough for checkMesh; a solver set-up replaces it.\n");
+    for (dict, default) in [
+        ("ddtSchemes", "steadyState"),
+        ("gradSchemes", "Gauss linear"),
+        ("divSchemes", "none"),
+        ("laplacianSchemes", "Gauss linear corrected"),
+        ("interpolationSchemes", "linear"),
+        ("snGradSchemes", "corrected"),
+    ] {
+        out.push_str(dict);
+        out.push_str("\n{\n    default         ");
+        out.push_str(default);
+        out.push_str(";\n}\n");
+    }
+    out
+}
+
+fn fv_solution() -> String {
+    let mut out = String::new();
+    header(&mut out, "dictionary", "system", "fvSolution", None);
+    out.push_str("// Enough for checkMesh; a solver set-up replaces it.\nsolvers\n{\n}\n");
+    out
+}
+
+/// Step 4: one cell zone per region and one face zone per tag of internal faces, by id.
+type Zones = Vec<(String, Vec<u32>, Option<Vec<bool>>)>;
+
+fn zones(m: &VolumeMesh, f: &Faces, names: &Names) -> (Zones, Zones) {
+    let regions: Vec<u32> = m.cells.iter().flat_map(|b| b.region.iter().copied()).collect();
+    let cell_zones = m
+        .region_ids()
+        .into_iter()
+        .map(|id| {
+            let cells = (0..regions.len() as u32).filter(|&c| regions[c as usize] == id).collect();
+            ((names.region)(id), cells, None)
+        })
+        .collect();
+    let mut tagged: Vec<(u32, u32, bool)> = f.faces[..f.internal]
+        .iter()
+        .enumerate()
+        .filter_map(|(i, face)| face.tag.map(|(id, flip)| (id, i as u32, flip)))
+        .collect();
+    tagged.sort_unstable();
+    let mut face_zones: Zones = Vec::new();
+    for (id, face, flip) in tagged {
+        let name = (names.face)(id);
+        match face_zones.last_mut() {
+            Some((n, faces, Some(flips))) if *n == name => {
+                faces.push(face);
+                flips.push(flip);
+            }
+            _ => face_zones.push((name, vec![face], Some(vec![flip]))),
+        }
+    }
+    (cell_zones, face_zones)
+}
+
+/// The OpenFOAM case files of a volume mesh, `(path relative to the case folder, text)` in the
+/// order of [`FOAM_FILES`]: the polyMesh (see the module docs) and a minimal `system`
+/// (`controlDict`, `fvSchemes`, `fvSolution`), so that `checkMesh -case <folder>` runs unaided. The mesh must be linear (tet4, hex8, wedge6) and every boundary face
+/// tagged.
+///
+/// # Errors
+///
+/// What [`super::validate`]'s structure and name checks find, and every [`FoamError`].
+pub fn foam(m: &VolumeMesh, names: &Names) -> Result<Vec<(String, String)>, FoamError> {
+    check_structure(m)?;
+    check_names(m, names)?;
+    let f = build_faces(m)?;
+    let note = format!(
+        "nPoints:{}  nCells:{}  nFaces:{}  nInternalFaces:{}",
+        m.nodes.len(),
+        m.cell_count(),
+        f.faces.len(),
+        f.internal
+    );
+    let (cell_zones, face_zones) = zones(m, &f, names);
+    let texts = [
+        points_file(m),
+        faces_file(&f),
+        label_file("owner", &note, f.faces.iter().map(|x| x.owner)),
+        label_file("neighbour", &note, f.faces[..f.internal].iter().map(|x| x.neighbour.unwrap_or(0))),
+        boundary_file(&f, names),
+        zones_file("regIOobject", "cellZones", &cell_zones),
+        zones_file("regIOobject", "faceZones", &face_zones),
+        control_dict(),
+        fv_schemes(),
+        fv_solution(),
+    ];
+    Ok(FOAM_FILES.iter().map(|p| p.to_string()).zip(texts).collect())
+}
