@@ -36,7 +36,7 @@ impl std::fmt::Display for FileNameError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             FileNameError::NotPlain { name } => {
-                write!(f, "OutputSet::add: {name:?} is not a plain relative file name (no `.`, `..`, `\\` or empty parts)")
+                write!(f, "OutputSet::add: {name:?} is not a plain file name, nor plain names joined by `/`")
             }
             FileNameError::Duplicate { name } => {
                 write!(f, "OutputSet::add: {name:?} was added twice, or as a file and a folder")

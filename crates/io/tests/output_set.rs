@@ -142,7 +142,7 @@ fn duplicate_names_fail_the_commit_and_write_nothing() {
 
 #[test]
 fn names_with_directories_are_refused() {
-    for bad in ["", ".", "..", "sub/lumen.stl", "..\\lumen.stl", "/abs.stl", "nul\0.stl"] {
+    for bad in ["", ".", "..", "sub/../lumen.stl", "sub/./a", "sub//a", "sub/", "..\\lumen.stl", "/abs.stl", "nul\0.stl"] {
         let mut s = OutputSet::new();
         assert_eq!(s.try_add(bad, vec![]), Err(FileNameError::NotPlain { name: bad.into() }), "{bad:?}");
         s.add(bad, vec![]);
@@ -158,6 +158,49 @@ fn names_with_directories_are_refused() {
     assert_eq!(s.try_add("lumen.stl", vec![]), Err(FileNameError::Duplicate { name: "lumen.stl".into() }));
     // try_add keeps nothing for commit.
     assert!(s.refused().is_none());
+}
+
+/// Files in sub-folders (an OpenFOAM case): created by both commits, never beside a file of
+/// the folder's name, and an earlier run's sub-folders are its own when its report names their
+/// files.
+#[test]
+fn files_in_sub_folders() {
+    use aneumesh_io::{is_not_a_run_dir, RunDir};
+    let mut s = OutputSet::new();
+    assert_eq!(s.try_add("constant/polyMesh/points", vec![]), Ok(()));
+    for clash in ["constant", "constant/polyMesh", "constant/polyMesh/points/x"] {
+        assert_eq!(s.try_add(clash, vec![]), Err(FileNameError::Duplicate { name: clash.into() }), "{clash}");
+    }
+    assert_eq!(s.try_add("constant/polyMeshes", vec![]), Ok(()));
+
+    let root = scratch("sub_folders");
+    let dir = root.join("out");
+    let paths = set(&[("a/b/c.txt", b"abc"), ("d.txt", b"d")]).commit(&dir).unwrap();
+    assert_eq!(paths, [dir.join("a/b/c.txt"), dir.join("d.txt")]);
+    assert_eq!(fs::read(dir.join("a/b/c.txt")).unwrap(), b"abc");
+    assert_eq!(listing(&dir.join("a/b")), ["c.txt"], "no temporary left in the sub-folder");
+
+    let run = root.join("run");
+    let report = "{\"tool\": \"aneumesh\", \"files\": [\"constant/polyMesh/points\", \"system/controlDict\"]}";
+    let mut first = set(&[("constant/polyMesh/points", b"old"), ("system/controlDict", b"old")]);
+    first.add("report.json", report.as_bytes().to_vec());
+    RunDir::prepare(&run).unwrap().commit(&first).unwrap();
+    assert_eq!(fs::read(run.join("constant/polyMesh/points")).unwrap(), b"old");
+    // The earlier run's sub-folders hold only its files: replaceable, and replaced whole.
+    let mut second = set(&[("lumen.stl", b"new")]);
+    second.add("report.json", b"{\"tool\": \"aneumesh\", \"files\": [\"lumen.stl\"]}".to_vec());
+    RunDir::prepare(&run).unwrap().commit(&first).unwrap();
+    fs::write(run.join("constant/polyMesh/mine"), b"user").unwrap();
+    let e = RunDir::prepare(&run).unwrap_err();
+    assert!(is_not_a_run_dir(&e) && e.to_string().contains("constant"), "{e}");
+    fs::remove_file(run.join("constant/polyMesh/mine")).unwrap();
+    // A file of the same name as a run's file but in another folder is not the run's.
+    fs::write(run.join("system/points"), b"user").unwrap();
+    assert!(is_not_a_run_dir(&RunDir::prepare(&run).unwrap_err()));
+    fs::remove_file(run.join("system/points")).unwrap();
+    RunDir::prepare(&run).unwrap().commit(&second).unwrap();
+    assert_eq!(listing(&run), ["lumen.stl", "report.json"]);
+    fs::remove_dir_all(&root).unwrap();
 }
 
 /// `RunDir`: a run replaces an earlier run whole, never a folder aneumesh did not write, and

@@ -519,3 +519,264 @@ pub fn foam(m: &VolumeMesh, names: &Names) -> Result<Vec<(String, String)>, Foam
     ];
     Ok(FOAM_FILES.iter().map(|p| p.to_string()).zip(texts).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aneumesh_core::{CellBlock, DVec3, FaceBlock, FaceKind};
+
+    /// The entries of the first list in an OpenFOAM file (after the header), as text.
+    fn list(text: &str) -> Vec<String> {
+        let body = &text[text.find("}\n\n").unwrap() + 3..];
+        let body: String = body.lines().filter(|l| !l.starts_with("//")).collect::<Vec<_>>().join("\n");
+        let mut lines = body.trim_start().lines();
+        let n: usize = lines.next().unwrap().trim().parse().unwrap();
+        assert_eq!(lines.next(), Some("("));
+        let items: Vec<String> = lines.take_while(|l| *l != ")").map(str::to_string).collect();
+        assert_eq!(items.len(), n);
+        items
+    }
+
+    fn numbers(s: &str) -> Vec<f64> {
+        s.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
+            .filter(|t| !t.is_empty())
+            .map(|t| t.parse().unwrap())
+            .collect()
+    }
+
+    /// The polyMesh as read back from the files: points, faces, owner, neighbour, and the
+    /// boundary and zone files' text.
+    struct Read {
+        points: Vec<DVec3>,
+        faces: Vec<Vec<usize>>,
+        owner: Vec<usize>,
+        neighbour: Vec<usize>,
+        boundary: String,
+        cell_zones: String,
+        face_zones: String,
+    }
+
+    fn read(files: &[(String, String)]) -> Read {
+        let get = |name: &str| &files.iter().find(|f| f.0.ends_with(name)).unwrap().1;
+        let labels = |name: &str| list(get(name)).iter().map(|l| l.parse().unwrap()).collect();
+        Read {
+            points: list(get("/points"))
+                .iter()
+                .map(|l| {
+                    let v = numbers(l);
+                    DVec3::new(v[0], v[1], v[2])
+                })
+                .collect(),
+            faces: list(get("/faces"))
+                .iter()
+                .map(|l| {
+                    let v: Vec<usize> = numbers(l).into_iter().map(|x| x as usize).collect();
+                    assert_eq!(v[0], v.len() - 1, "{l}");
+                    v[1..].to_vec()
+                })
+                .collect(),
+            owner: labels("/owner"),
+            neighbour: labels("/neighbour"),
+            boundary: get("/boundary").clone(),
+            cell_zones: get("/cellZones").clone(),
+            face_zones: get("/faceZones").clone(),
+        }
+    }
+
+    /// Newell's area vector (exact for planar polygons).
+    fn area(p: &[DVec3], f: &[usize]) -> DVec3 {
+        (0..f.len()).map(|i| p[f[i]].cross(p[f[(i + 1) % f.len()]])).sum::<DVec3>() / 2.0
+    }
+
+    /// Checks what OpenFOAM requires and returns every cell's volume (divergence theorem over
+    /// its faces, each face's centroid times its outward area vector).
+    fn check(r: &Read, cells: usize) -> Vec<f64> {
+        let internal = r.neighbour.len();
+        assert_eq!(r.owner.len(), r.faces.len());
+        for i in 0..internal {
+            assert!(r.owner[i] < r.neighbour[i], "face {i}: owner {} neighbour {}", r.owner[i], r.neighbour[i]);
+            if i > 0 {
+                assert!((r.owner[i - 1], r.neighbour[i - 1]) < (r.owner[i], r.neighbour[i]), "upper-triangular order");
+            }
+        }
+        let mut sum = vec![DVec3::ZERO; cells];
+        let mut volume = vec![0.0; cells];
+        for (i, f) in r.faces.iter().enumerate() {
+            let a = area(&r.points, f);
+            let c = f.iter().map(|&v| r.points[v]).sum::<DVec3>() / f.len() as f64;
+            sum[r.owner[i]] += a;
+            volume[r.owner[i]] += c.dot(a) / 3.0;
+            if i < internal {
+                sum[r.neighbour[i]] -= a;
+                volume[r.neighbour[i]] -= c.dot(a) / 3.0;
+            }
+        }
+        for (c, s) in sum.iter().enumerate() {
+            assert!(s.length() < 1e-18, "cell {c} is not closed: {s}");
+        }
+        volume
+    }
+
+    fn outward_faces(m: &VolumeMesh, cell: usize) -> Vec<Vec<u32>> {
+        let (b, i) = (&m.cells[0], cell);
+        let c = &b.conn[i * b.kind.nodes()..(i + 1) * b.kind.nodes()];
+        cell_faces(b.kind).iter().map(|f| f.iter().map(|&j| c[j]).collect()).collect()
+    }
+
+    /// Two tets on the triangle z = 0: a wall tet below (cell 0, region 6), a lumen tet above
+    /// (cell 1, region 1); the shared face tagged `lumen_wall` out of the lumen, the lumen's other
+    /// faces `lumen_inlet`, the wall's `outer_wall`.
+    fn two_tets() -> VolumeMesh {
+        let nodes = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, -DVec3::Z];
+        let cells = vec![CellBlock { kind: CellKind::Tet4, conn: vec![0, 2, 1, 4, 0, 1, 2, 3], region: vec![6, 1] }];
+        let mut m = VolumeMesh { nodes, cells, faces: vec![] };
+        let mut faces = FaceBlock { kind: FaceKind::Tri3, conn: vec![], face_id: vec![] };
+        for (cell, id) in [(0, 5), (1, 11)] {
+            for f in outward_faces(&m, cell) {
+                let mut k = f.clone();
+                k.sort();
+                if k == [0, 1, 2] {
+                    if cell == 1 {
+                        faces.conn.extend(&f);
+                        faces.face_id.push(1);
+                    }
+                    continue;
+                }
+                faces.conn.extend(&f);
+                faces.face_id.push(id);
+            }
+        }
+        m.faces.push(faces);
+        m
+    }
+
+    #[test]
+    fn two_tets_one_internal_face_zones_and_patches() {
+        let m = two_tets();
+        let files = foam(&m, &Names::STANDARD).unwrap();
+        assert_eq!(files.iter().map(|f| f.0.as_str()).collect::<Vec<_>>(), FOAM_FILES);
+        let r = read(&files);
+        assert_eq!((r.faces.len(), r.neighbour.len()), (7, 1));
+        assert_eq!((r.owner[0], r.neighbour[0]), (0, 1));
+        let v = check(&r, 2);
+        for x in v {
+            assert!((x - 1e-9 / 6.0).abs() < 1e-24, "{x}");
+        }
+        // Metres: node 1 is 1 mm along x.
+        assert_eq!(r.points[1], DVec3::new(0.001, 0.0, 0.0));
+        // The internal face's normal points from the wall (owner) into the lumen, against the
+        // tag's orientation (out of the lumen): flipped.
+        assert!(area(&r.points, &r.faces[0]).z > 0.0);
+        assert!(r.face_zones.contains("lumen_wall\n{\n    type faceZone;\nfaceLabels List<label> 1\n(\n0 \n)\n;\nflipMap List<bool> 1\n(\n1 \n)\n;\n}"), "{}", r.face_zones);
+        assert!(r.cell_zones.contains("lumen\n{\n    type cellZone;\ncellLabels List<label> 1\n(\n1 \n)"));
+        assert!(r.cell_zones.contains("wall\n{\n    type cellZone;\ncellLabels List<label> 1\n(\n0 \n)"));
+        // Patches by tag id: outer_wall (5), then lumen_inlet (11); faces by owner.
+        let b = &r.boundary;
+        let wall = b.find("outer_wall").unwrap();
+        let inlet = b.find("lumen_inlet").unwrap();
+        assert!(wall < inlet);
+        assert!(b[wall..inlet].contains("type            wall;") && b[wall..inlet].contains("nFaces          3;"));
+        assert!(b[wall..inlet].contains("startFace       1;"));
+        assert!(b[inlet..].contains("type            patch;") && b[inlet..].contains("startFace       4;"));
+        assert_eq!(&r.owner[1..], [0, 0, 0, 1, 1, 1]);
+    }
+
+    /// A unit hexahedron (cell 0) and a wedge (cell 1) on its +x face, one region, every
+    /// boundary face tagged `lumen_wall`.
+    fn hex_and_wedge() -> VolumeMesh {
+        let v = |x, y, z| DVec3::new(x, y, z);
+        let nodes = vec![
+            v(0., 0., 0.),
+            v(1., 0., 0.),
+            v(1., 1., 0.),
+            v(0., 1., 0.),
+            v(0., 0., 1.),
+            v(1., 0., 1.),
+            v(1., 1., 1.),
+            v(0., 1., 1.),
+            v(2., 0.5, 0.),
+            v(2., 0.5, 1.),
+        ];
+        let cells = vec![
+            CellBlock { kind: CellKind::Hex8, conn: (0..8).collect(), region: vec![1] },
+            CellBlock { kind: CellKind::Wedge6, conn: vec![1, 8, 2, 5, 9, 6], region: vec![1] },
+        ];
+        let mut m = VolumeMesh { nodes, cells, faces: vec![] };
+        let mut tris = FaceBlock { kind: FaceKind::Tri3, conn: vec![], face_id: vec![] };
+        let mut quads = FaceBlock { kind: FaceKind::Quad4, conn: vec![], face_id: vec![] };
+        for (b, cell) in m.cells.iter().enumerate() {
+            let c = &cell.conn;
+            for f in cell_faces(cell.kind) {
+                let f: Vec<u32> = f.iter().map(|&j| c[j]).collect();
+                let mut k = f.clone();
+                k.sort();
+                if k == [1, 2, 5, 6] {
+                    continue;
+                }
+                let block = if f.len() == 3 { &mut tris } else { &mut quads };
+                block.conn.extend(&f);
+                block.face_id.push(if b == 0 { 1 } else { 12 });
+            }
+        }
+        m.faces = vec![tris, quads];
+        m
+    }
+
+    #[test]
+    fn hex_and_wedge_are_closed_with_the_right_volumes() {
+        let m = hex_and_wedge();
+        let files = foam(&m, &Names::STANDARD).unwrap();
+        let r = read(&files);
+        assert_eq!((r.faces.len(), r.neighbour.len()), (6 + 5 - 1, 1));
+        assert_eq!(r.faces[0].len(), 4);
+        let v = check(&r, 2);
+        assert!((v[0] - 1e-9).abs() < 1e-22 && (v[1] - 0.5e-9).abs() < 1e-22, "{v:?}");
+        assert!(r.boundary.contains("lumen_wall") && r.boundary.contains("lumen_outlet"));
+        assert!(r.face_zones.contains("\n0\n(\n)\n"), "no interfaces, no face zones: {}", r.face_zones);
+        // The same mesh gives the same bytes.
+        assert_eq!(files, foam(&m, &Names::STANDARD).unwrap());
+    }
+
+    #[test]
+    fn refusals() {
+        // An untagged boundary face.
+        let mut m = two_tets();
+        let n = m.faces[0].conn.len();
+        m.faces[0].conn.truncate(n - 3);
+        m.faces[0].face_id.pop();
+        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::UntaggedBoundary { cell: 1, .. })));
+        // Quadratic tets.
+        let mut m = two_tets();
+        m.cells[0].kind = CellKind::Tet10;
+        m.cells[0].conn = [0, 2, 1, 4, 0, 0, 0, 0, 0, 0, 0, 1, 2, 3, 0, 0, 0, 0, 0, 0].to_vec();
+        let e = foam(&m, &Names::STANDARD).unwrap_err();
+        assert_eq!(e, FoamError::Quadratic { kind: CellKind::Tet10 });
+        assert!(e.to_string().contains("tet4 or hex8"));
+        // A third tet on the shared face.
+        let mut m = two_tets();
+        m.nodes.push(DVec3::new(0.2, 0.2, 0.5));
+        m.cells[0].conn.extend([0, 1, 2, 5]);
+        m.cells[0].region.push(1);
+        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::NonConforming { .. })));
+        // An inverted cell sees the shared face in the same order as its neighbour.
+        let mut m = two_tets();
+        m.cells[0].conn[..4].copy_from_slice(&[0, 1, 2, 4]);
+        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::NonConforming { .. })));
+        // A degenerate cell.
+        let mut m = two_tets();
+        m.cells[0].conn[3] = 0;
+        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::DegenerateCell { cell: 0 })));
+        // What every writer checks.
+        let mut m = two_tets();
+        m.nodes[0].x = f64::NAN;
+        assert_eq!(foam(&m, &Names::STANDARD), Err(FoamError::Volume(VolumeError::NonFinite { node: 0 })));
+    }
+
+    #[test]
+    fn patch_types() {
+        assert_eq!(patch_type(FaceTag::Inlet(aneumesh_core::Region::Lumen).id()), "patch");
+        assert_eq!(patch_type(FaceTag::Outlet(aneumesh_core::Region::Wall).id()), "patch");
+        assert_eq!(patch_type(FaceTag::LumenWall.id()), "wall");
+        assert_eq!(patch_type(FaceTag::OuterWall.on_extension(true).id()), "wall");
+    }
+}
