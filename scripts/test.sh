@@ -7,8 +7,9 @@
 #   3. the release binary target/release/aneumesh;
 #   4. the Rust tests of every crate (doc tests included);
 #   5. the black-box validation suite tests/validate, which drives that binary and checks its
-#      files with manifold3d, TetGen, fTetWild, meshio, VTK and CalculiX (ccx; installed with
-#      apt-get install calculix-ccx when missing);
+#      files with manifold3d, TetGen, fTetWild, meshio, VTK, CalculiX (ccx; installed with
+#      apt-get install calculix-ccx when missing) and OpenFOAM's checkMesh (installed with
+#      apt-get install openfoam when missing);
 #   6. the Python package crates/python, built from source into .venv by pip (maturin), and its
 #      tests tests/python, which compare it with that binary.
 #
@@ -53,6 +54,20 @@ if ! command -v ccx >/dev/null 2>&1; then
             || { $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq calculix-ccx >/dev/null; }
     fi
     command -v ccx >/dev/null 2>&1 || { echo "ccx not found and calculix-ccx could not be installed" >&2; exit 1; }
+fi
+
+# Debian's openfoam (v1912) puts checkMesh and the other utilities in /usr/bin; they find their
+# etc/controlDict through WM_PROJECT_DIR (/usr/share/openfoam), which test_foam.py sets.
+step "OpenFOAM (checkMesh) for tests/validate/test_foam.py"
+if ! command -v checkMesh >/dev/null 2>&1; then
+    if command -v apt-get >/dev/null 2>&1; then
+        sudo=""
+        if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+        export DEBIAN_FRONTEND=noninteractive
+        $sudo apt-get install -y -qq openfoam >/dev/null 2>&1 \
+            || { $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq openfoam >/dev/null; }
+    fi
+    command -v checkMesh >/dev/null 2>&1 || { echo "checkMesh not found and openfoam could not be installed" >&2; exit 1; }
 fi
 
 step "validation suite (tests/validate)"

@@ -653,7 +653,9 @@ impl RunDir {
         }
         for (name, bytes) in &files.files {
             let p = self.staging.join(name);
-            create_parent(&p).and_then(|_| write_new(&p, bytes)).map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
+            create_parent(&p)
+                .and_then(|_| write_new(&p, bytes))
+                .map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
         }
         sync_dir(&self.staging);
         // The target may have changed since `prepare` (another run into it): check again.

@@ -142,7 +142,9 @@ fn duplicate_names_fail_the_commit_and_write_nothing() {
 
 #[test]
 fn names_with_directories_are_refused() {
-    for bad in ["", ".", "..", "sub/../lumen.stl", "sub/./a", "sub//a", "sub/", "..\\lumen.stl", "/abs.stl", "nul\0.stl"] {
+    for bad in
+        ["", ".", "..", "sub/../lumen.stl", "sub/./a", "sub//a", "sub/", "..\\lumen.stl", "/abs.stl", "nul\0.stl"]
+    {
         let mut s = OutputSet::new();
         assert_eq!(s.try_add(bad, vec![]), Err(FileNameError::NotPlain { name: bad.into() }), "{bad:?}");
         s.add(bad, vec![]);

@@ -376,7 +376,7 @@ fn boundary_file(f: &Faces, names: &Names) -> String {
 }
 
 /// A zones file: `(name, labels, flips)` per zone; `flips` only for face zones.
-fn zones_file(class: &str, object: &str, zones: &[(String, Vec<u32>, Option<Vec<bool>>)]) -> String {
+fn zones_file(class: &str, object: &str, zones: &[Zone]) -> String {
     let mut out = String::with_capacity(512 + zones.iter().map(|z| 12 * z.1.len()).sum::<usize>());
     header(&mut out, class, MESH, object, None);
     push_int(&mut out, zones.len());
@@ -452,9 +452,11 @@ fn fv_solution() -> String {
     out
 }
 
-/// Step 4: one cell zone per region and one face zone per tag of internal faces, by id.
-type Zones = Vec<(String, Vec<u32>, Option<Vec<bool>>)>;
+/// A zone: its name, its cell or face labels, and (face zones only) the `flipMap`.
+type Zone = (String, Vec<u32>, Option<Vec<bool>>);
+type Zones = Vec<Zone>;
 
+/// Step 4: one cell zone per region and one face zone per tag of internal faces, by id.
 fn zones(m: &VolumeMesh, f: &Faces, names: &Names) -> (Zones, Zones) {
     let regions: Vec<u32> = m.cells.iter().flat_map(|b| b.region.iter().copied()).collect();
     let cell_zones = m
