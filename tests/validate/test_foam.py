@@ -5,7 +5,7 @@ tags and regions, the cell count of report.json, and its volumes (metres: mm^3 *
 The files are also parsed here, independently of aneumesh: every patch's type (`patch` for
 inlets and outlets, `wall` otherwise), every face zone's orientation (`flipMap` turns it out
 of the inner region), the upper-triangular face order. `splitMeshRegions -cellZones` splits a
-mesh into one mesh per region. scripts/test.sh installs `openfoam` when `checkMesh` is
+mesh into one mesh per region. `--binary` holds the same mesh in OpenFOAM's binary format. scripts/test.sh installs `openfoam` when `checkMesh` is
 missing; nothing is skipped here.
 """
 
@@ -336,6 +336,50 @@ def test_same_bytes_on_any_thread_count_and_runs_replace_each_other(tmp_path):
     (tmp_path / "a" / "constant" / "polyMesh" / "mine").write_text("user")
     proc = run([*args, "--out", tmp_path / "a"])
     assert proc.returncode == 2 and "constant" in proc.stderr, proc.stderr
+
+
+def read_binary(path: Path, dtype: str, per: int = 1) -> list[np.ndarray]:
+    """The lists of a binary OpenFOAM file (`arch "LSB;label=32;scalar=64"`): after the
+    header, each a count line and, unless empty, the values' bytes in parentheses (`per`
+    values of `dtype` per item: 3 for a vector)."""
+    data = path.read_bytes()
+    head = re.search(rb"FoamFile\s*\{[^}]*\}", data)
+    assert b"format      binary;" in head.group(0) and b'"LSB;label=32;scalar=64"' in head.group(0)
+    rest = re.sub(rb"^(\s*//[^\n]*\n|\s+)*", b"", data[head.end():], count=1)
+    out, width = [], np.dtype(dtype).itemsize * per
+    while rest.strip():
+        m = re.match(rb"\s*(\d+)\n", rest)
+        n = int(m.group(1))
+        rest = rest[m.end():]
+        if n:
+            assert rest[:1] == b"(" and rest[1 + width * n:2 + width * n] == b")", path
+            out.append(np.frombuffer(rest[1:1 + width * n], dtype=dtype))
+            rest = rest[2 + width * n:]
+        else:
+            out.append(np.zeros(0, dtype=dtype))
+    return out
+
+
+def test_binary_is_the_same_mesh_and_ok(tmp_path, openfoam):
+    """`--binary`: points, faces, owner and neighbour in OpenFOAM's binary format hold the
+    ASCII files' mesh exactly, and checkMesh reads them."""
+    args = ["idealized", "--wall-thickness-ilt", "3", "--volume", "hex8", "--regions", "wall",
+            *VOLUME_COARSE, "--formats", "foam"]
+    a = run_ok(args, tmp_path / "ascii").out / "constant" / "polyMesh"
+    out = tmp_path / "binary"
+    b = run_ok([*args, "--binary"], out).out / "constant" / "polyMesh"
+    (points,) = read_binary(b / "points", "<f8", per=3)
+    assert np.array_equal(points.reshape(-1, 3), read_points(a / "points"))
+    offsets, nodes = read_binary(b / "faces", "<i4")
+    assert [list(nodes[i:j]) for i, j in zip(offsets[:-1], offsets[1:])] == read_faces(a / "faces")
+    for f in ("owner", "neighbour"):
+        (labels,) = read_binary(b / f, "<i4")
+        assert np.array_equal(labels, read_labels(a / f)), f
+    for f in ("boundary", "cellZones", "faceZones"):
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f
+    log = foam_tool(openfoam, "checkMesh", out)
+    check_mesh_ok(log)
+    check_table(log, "FaceZone", ["lumen_wall", "ilt_wall"])
 
 
 def test_tet10_is_refused(tmp_path):

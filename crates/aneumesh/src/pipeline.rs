@@ -529,7 +529,7 @@ fn add_volume(
                 continue;
             }
             Format::Foam => {
-                files.extend(add_foam(out, vm, &names)?);
+                files.extend(add_foam(out, vm, &names, o.binary)?);
                 continue;
             }
             _ => continue,
@@ -541,12 +541,17 @@ fn add_volume(
 }
 
 /// The OpenFOAM case files (`constant/polyMesh/*`, `system/controlDict`) into `out`.
-fn add_foam(out: &mut OutputSet, vm: &VolumeMesh, names: &aneumesh_io::volume::Names) -> Result<Vec<String>> {
-    let files = aneumesh_io::volume::foam(vm, names).map_err(|e| writing("constant/polyMesh")(&e))?;
+fn add_foam(
+    out: &mut OutputSet,
+    vm: &VolumeMesh,
+    names: &aneumesh_io::volume::Names,
+    binary: bool,
+) -> Result<Vec<String>> {
+    let files = aneumesh_io::volume::foam(vm, names, binary).map_err(|e| writing("constant/polyMesh")(&e))?;
     Ok(files
         .into_iter()
-        .map(|(name, text)| {
-            out.add(&name, text.into_bytes());
+        .map(|(name, bytes)| {
+            out.add(&name, bytes);
             name
         })
         .collect())

@@ -323,7 +323,7 @@ pub struct Common {
     /// Lumen boundary layer: number of layers.
     #[arg(long, default_value_t = 5, requires = "bl_first_height")]
     pub bl_count: usize,
-    /// Binary variants of the volume formats (msh, msh22, vtu, vtk).
+    /// Binary variants of the volume formats (msh, msh22, vtu, vtk, foam).
     #[arg(long)]
     pub binary: bool,
     /// ASCII STL (one solid per face tag, as snappyHexMesh reads patches) instead of binary.

@@ -1,4 +1,4 @@
-//! OpenFOAM's `constant/polyMesh` (ASCII), written directly instead of through `gmshToFoam`.
+//! OpenFOAM's `constant/polyMesh`, written directly instead of through `gmshToFoam`.
 //!
 //! OpenFOAM stores a mesh as faces, not cells: `points`, `faces` (each a polygon of point
 //! labels), `owner` (the cell each face belongs to) and `neighbour` (the cell on the other
@@ -22,7 +22,8 @@
 //!    neighbour normal is opposite to the tagged face's, so the zone is oriented as the tag is:
 //!    out of the region it encloses. One cell zone per region, named by the region.
 //!
-//! Points are written in metres, the unit every OpenFOAM solver's dictionaries assume (our
+//! ASCII, or with `binary` the four large files in OpenFOAM's binary format. Points are
+//! written in metres, the unit every OpenFOAM solver's dictionaries assume (our
 //! meshes are in millimetres: each coordinate is divided by 1000). `transformPoints -scale 1000`
 //! gives millimetres back. OpenFOAM meshes are linear polyhedra, so quadratic tetrahedra are
 //! refused ([`FoamError::Quadratic`]).
@@ -30,7 +31,7 @@
 use super::owner::cyclic_match;
 use super::{cell_faces, check_names, check_structure, corner_count, Names, VolumeError};
 use crate::num::{push_f64, push_int};
-use aneumesh_core::{CellKind, FaceTag, VolumeMesh};
+use aneumesh_core::{CellKind, DVec3, FaceTag, VolumeMesh};
 use std::fmt;
 
 /// The files [`foam`] writes, relative to the case folder, in the order it returns them.
@@ -272,14 +273,25 @@ fn build_faces(m: &VolumeMesh) -> Result<Faces, FoamError> {
     Ok(Faces { faces, internal: start, patches })
 }
 
-/// OpenFOAM's file header: `FoamFile` with the format, class and object, and a note.
-fn header(out: &mut String, class: &str, location: &str, object: &str, note: Option<&str>) {
+/// OpenFOAM's file header: `FoamFile` with the format, class and object, and a note. Binary
+/// files name their byte layout (`arch`): little-endian, 32-bit labels, 64-bit scalars, what
+/// OpenFOAM's default build (Debian's too) reads.
+fn header(out: &mut String, class: &str, object: &str, note: Option<&str>, binary: bool) {
+    header_in(out, class, MESH, object, note, binary)
+}
+
+fn header_in(out: &mut String, class: &str, location: &str, object: &str, note: Option<&str>, binary: bool) {
     out.push_str("/*--------------------------------*- C++ -*----------------------------------*\\\n");
-    out.push_str("  Written by aneumesh: OpenFOAM polyMesh, ASCII\n");
+    out.push_str("  Written by aneumesh: OpenFOAM polyMesh\n");
     out.push_str("\\*---------------------------------------------------------------------------*/\n");
-    out.push_str("FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       ");
+    out.push_str("FoamFile\n{\n    version     2.0;\n    format      ");
+    out.push_str(if binary { "binary" } else { "ascii" });
+    out.push_str(";\n    class       ");
     out.push_str(class);
     out.push_str(";\n");
+    if binary {
+        out.push_str("    arch        \"LSB;label=32;scalar=64\";\n");
+    }
     if let Some(n) = note {
         out.push_str("    note        \"");
         out.push_str(n);
@@ -294,30 +306,69 @@ fn header(out: &mut String, class: &str, location: &str, object: &str, note: Opt
 
 const MESH: &str = "constant/polyMesh";
 
-fn points_file(m: &VolumeMesh) -> String {
+/// A list in OpenFOAM's binary form: the count, then the values' little-endian bytes in
+/// parentheses (nothing after the count for an empty list, as OpenFOAM writes it).
+fn push_binary_list(out: &mut Vec<u8>, count: usize, bytes: impl Iterator<Item = u8>) {
+    out.extend_from_slice(format!("{count}\n").as_bytes());
+    if count > 0 {
+        out.push(b'(');
+        out.extend(bytes);
+        out.extend_from_slice(b")\n");
+    }
+}
+
+fn label_bytes(labels: impl Iterator<Item = u32>) -> impl Iterator<Item = u8> {
+    // Labels fit i32 (checked), so their u32 bytes are the i32 bytes.
+    labels.flat_map(u32::to_le_bytes)
+}
+
+fn points_file(m: &VolumeMesh, binary: bool) -> Vec<u8> {
     let mut out = String::with_capacity(512 + 64 * m.nodes.len());
-    header(&mut out, "vectorField", MESH, "points", None);
+    header(&mut out, "vectorField", "points", None, binary);
     out.push_str("// Units: metres (aneumesh's millimetres / 1000). For millimetres run\n");
     out.push_str("// transformPoints -scale 1000 (OpenFOAM v1912 and later).\n\n");
+    let metres = |p: &DVec3| p.to_array().map(|x| x / 1000.0);
+    if binary {
+        let mut out = out.into_bytes();
+        let xs = m.nodes.iter().flat_map(metres).flat_map(f64::to_le_bytes);
+        push_binary_list(&mut out, m.nodes.len(), xs);
+        return out;
+    }
     push_int(&mut out, m.nodes.len());
     out.push_str("\n(\n");
     for p in &m.nodes {
         out.push('(');
-        for (i, x) in p.to_array().into_iter().enumerate() {
+        for (i, x) in metres(p).into_iter().enumerate() {
             if i > 0 {
                 out.push(' ');
             }
-            push_f64(&mut out, x / 1000.0);
+            push_f64(&mut out, x);
         }
         out.push_str(")\n");
     }
     out.push_str(")\n");
-    out
+    out.into_bytes()
 }
 
-fn faces_file(f: &Faces) -> String {
+/// `faces`: a `faceList` in ASCII; in binary a `faceCompactList`, the offsets of each face's
+/// first node (one more than there are faces) and then all nodes, as OpenFOAM writes it.
+fn faces_file(f: &Faces, binary: bool) -> Vec<u8> {
     let mut out = String::with_capacity(512 + 24 * f.faces.len());
-    header(&mut out, "faceList", MESH, "faces", None);
+    let sizes = || f.faces.iter().map(|x| corners_of(&x.nodes).len() as u32);
+    let nodes = || f.faces.iter().flat_map(|x| corners_of(&x.nodes));
+    if binary {
+        header(&mut out, "faceCompactList", "faces", None, true);
+        let mut out = out.into_bytes();
+        let offsets = std::iter::once(0).chain(sizes().scan(0u32, |acc, n| {
+            *acc += n;
+            Some(*acc)
+        }));
+        push_binary_list(&mut out, f.faces.len() + 1, label_bytes(offsets));
+        let total = sizes().map(|n| n as usize).sum();
+        push_binary_list(&mut out, total, label_bytes(nodes()));
+        return out;
+    }
+    header(&mut out, "faceList", "faces", None, false);
     push_int(&mut out, f.faces.len());
     out.push_str("\n(\n");
     for face in &f.faces {
@@ -333,13 +384,18 @@ fn faces_file(f: &Faces) -> String {
         out.push_str(")\n");
     }
     out.push_str(")\n");
-    out
+    out.into_bytes()
 }
 
 /// A `labelList` file (owner, neighbour).
-fn label_file(object: &str, note: &str, labels: impl ExactSizeIterator<Item = u32>) -> String {
+fn label_file(object: &str, note: &str, labels: impl ExactSizeIterator<Item = u32>, binary: bool) -> Vec<u8> {
     let mut out = String::with_capacity(512 + 8 * labels.len());
-    header(&mut out, "labelList", MESH, object, Some(note));
+    header(&mut out, "labelList", object, Some(note), binary);
+    if binary {
+        let mut out = out.into_bytes();
+        push_binary_list(&mut out, labels.len(), label_bytes(labels));
+        return out;
+    }
     push_int(&mut out, labels.len());
     out.push_str("\n(\n");
     for l in labels {
@@ -347,12 +403,12 @@ fn label_file(object: &str, note: &str, labels: impl ExactSizeIterator<Item = u3
         out.push('\n');
     }
     out.push_str(")\n");
-    out
+    out.into_bytes()
 }
 
 fn boundary_file(f: &Faces, names: &Names) -> String {
     let mut out = String::with_capacity(512 + 160 * f.patches.len());
-    header(&mut out, "polyBoundaryMesh", MESH, "boundary", None);
+    header(&mut out, "polyBoundaryMesh", "boundary", None, false);
     push_int(&mut out, f.patches.len());
     out.push_str("\n(\n");
     for &(id, start, count) in &f.patches {
@@ -378,7 +434,7 @@ fn boundary_file(f: &Faces, names: &Names) -> String {
 /// A zones file: `(name, labels, flips)` per zone; `flips` only for face zones.
 fn zones_file(class: &str, object: &str, zones: &[Zone]) -> String {
     let mut out = String::with_capacity(512 + zones.iter().map(|z| 12 * z.1.len()).sum::<usize>());
-    header(&mut out, class, MESH, object, None);
+    header(&mut out, class, object, None, false);
     push_int(&mut out, zones.len());
     out.push_str("\n(\n");
     let (kind, list) = if object == "cellZones" { ("cellZone", "cellLabels") } else { ("faceZone", "faceLabels") };
@@ -416,7 +472,7 @@ fn push_list(out: &mut String, key: &str, ty: &str, values: impl ExactSizeIterat
 /// utilities run on the folder as it is; a solver set-up replaces it.
 fn control_dict() -> String {
     let mut out = String::new();
-    header(&mut out, "dictionary", "system", "controlDict", None);
+    header_in(&mut out, "dictionary", "system", "controlDict", None, false);
     out.push_str("// Enough for checkMesh and the other mesh utilities; a solver set-up replaces it.\n");
     out.push_str("startFrom       startTime;\nstartTime       0;\nstopAt          endTime;\nendTime         1;\n");
     out.push_str("deltaT          1;\nwriteControl    timeStep;\nwriteInterval   1;\nwriteFormat     ascii;\n");
@@ -427,7 +483,7 @@ fn control_dict() -> String {
 /// mesh, which reads both; a solver set-up replaces them.
 fn fv_schemes() -> String {
     let mut out = String::new();
-    header(&mut out, "dictionary", "system", "fvSchemes", None);
+    header_in(&mut out, "dictionary", "system", "fvSchemes", None, false);
     out.push_str("// Enough for checkMesh; a solver set-up replaces it.\n");
     for (dict, default) in [
         ("ddtSchemes", "steadyState"),
@@ -447,7 +503,7 @@ fn fv_schemes() -> String {
 
 fn fv_solution() -> String {
     let mut out = String::new();
-    header(&mut out, "dictionary", "system", "fvSolution", None);
+    header_in(&mut out, "dictionary", "system", "fvSolution", None, false);
     out.push_str("// Enough for checkMesh; a solver set-up replaces it.\nsolvers\n{\n}\n");
     out
 }
@@ -487,15 +543,17 @@ fn zones(m: &VolumeMesh, f: &Faces, names: &Names) -> (Zones, Zones) {
     (cell_zones, face_zones)
 }
 
-/// The OpenFOAM case files of a volume mesh, `(path relative to the case folder, text)` in the
+/// The OpenFOAM case files of a volume mesh, `(path relative to the case folder, bytes)` in the
 /// order of [`FOAM_FILES`]: the polyMesh (see the module docs) and a minimal `system`
-/// (`controlDict`, `fvSchemes`, `fvSolution`), so that `checkMesh -case <folder>` runs unaided. The mesh must be linear (tet4, hex8, wedge6) and every boundary face
-/// tagged.
+/// (`controlDict`, `fvSchemes`, `fvSolution`), so that `checkMesh -case <folder>` runs
+/// unaided. The mesh must be linear (tet4, hex8, wedge6) and every boundary face tagged.
+/// `binary` writes `points`, `faces`, `owner` and `neighbour` in OpenFOAM's binary format
+/// (the rest stays ASCII, as OpenFOAM's own `foamFormatConvert` leaves it).
 ///
 /// # Errors
 ///
 /// What [`super::validate`]'s structure and name checks find, and every [`FoamError`].
-pub fn foam(m: &VolumeMesh, names: &Names) -> Result<Vec<(String, String)>, FoamError> {
+pub fn foam(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<(String, Vec<u8>)>, FoamError> {
     check_structure(m)?;
     check_names(m, names)?;
     let f = build_faces(m)?;
@@ -508,16 +566,16 @@ pub fn foam(m: &VolumeMesh, names: &Names) -> Result<Vec<(String, String)>, Foam
     );
     let (cell_zones, face_zones) = zones(m, &f, names);
     let texts = [
-        points_file(m),
-        faces_file(&f),
-        label_file("owner", &note, f.faces.iter().map(|x| x.owner)),
-        label_file("neighbour", &note, f.faces[..f.internal].iter().map(|x| x.neighbour.unwrap_or(0))),
-        boundary_file(&f, names),
-        zones_file("regIOobject", "cellZones", &cell_zones),
-        zones_file("regIOobject", "faceZones", &face_zones),
-        control_dict(),
-        fv_schemes(),
-        fv_solution(),
+        points_file(m, binary),
+        faces_file(&f, binary),
+        label_file("owner", &note, f.faces.iter().map(|x| x.owner), binary),
+        label_file("neighbour", &note, f.faces[..f.internal].iter().map(|x| x.neighbour.unwrap_or(0)), binary),
+        boundary_file(&f, names).into_bytes(),
+        zones_file("regIOobject", "cellZones", &cell_zones).into_bytes(),
+        zones_file("regIOobject", "faceZones", &face_zones).into_bytes(),
+        control_dict().into_bytes(),
+        fv_schemes().into_bytes(),
+        fv_solution().into_bytes(),
     ];
     Ok(FOAM_FILES.iter().map(|p| p.to_string()).zip(texts).collect())
 }
@@ -558,7 +616,12 @@ mod tests {
         face_zones: String,
     }
 
-    fn read(files: &[(String, String)]) -> Read {
+    fn text(files: &[(String, Vec<u8>)]) -> Vec<(String, String)> {
+        files.iter().map(|(n, b)| (n.clone(), String::from_utf8(b.clone()).unwrap())).collect()
+    }
+
+    fn read(files: &[(String, Vec<u8>)]) -> Read {
+        let files = text(files);
         let get = |name: &str| &files.iter().find(|f| f.0.ends_with(name)).unwrap().1;
         let labels = |name: &str| list(get(name)).iter().map(|l| l.parse().unwrap()).collect();
         Read {
@@ -655,7 +718,7 @@ mod tests {
     #[test]
     fn two_tets_one_internal_face_zones_and_patches() {
         let m = two_tets();
-        let files = foam(&m, &Names::STANDARD).unwrap();
+        let files = foam(&m, &Names::STANDARD, false).unwrap();
         assert_eq!(files.iter().map(|f| f.0.as_str()).collect::<Vec<_>>(), FOAM_FILES);
         let r = read(&files);
         assert_eq!((r.faces.len(), r.neighbour.len()), (7, 1));
@@ -727,7 +790,7 @@ mod tests {
     #[test]
     fn hex_and_wedge_are_closed_with_the_right_volumes() {
         let m = hex_and_wedge();
-        let files = foam(&m, &Names::STANDARD).unwrap();
+        let files = foam(&m, &Names::STANDARD, false).unwrap();
         let r = read(&files);
         assert_eq!((r.faces.len(), r.neighbour.len()), (6 + 5 - 1, 1));
         assert_eq!(r.faces[0].len(), 4);
@@ -736,7 +799,63 @@ mod tests {
         assert!(r.boundary.contains("lumen_wall") && r.boundary.contains("lumen_outlet"));
         assert!(r.face_zones.contains("\n0\n(\n)\n"), "no interfaces, no face zones: {}", r.face_zones);
         // The same mesh gives the same bytes.
-        assert_eq!(files, foam(&m, &Names::STANDARD).unwrap());
+        assert_eq!(files, foam(&m, &Names::STANDARD, false).unwrap());
+    }
+
+    /// The binary lists of a binary file: each `(count, payload bytes)`.
+    fn binary_lists(bytes: &[u8]) -> Vec<(usize, Vec<u8>)> {
+        let head = bytes.windows(3).position(|w| w == b"}\n\n").unwrap() + 3;
+        let mut rest = &bytes[head..];
+        while rest.starts_with(b"//") || rest.starts_with(b"\n") {
+            rest = &rest[rest.iter().position(|&b| b == b'\n').unwrap() + 1..];
+        }
+        let mut lists = Vec::new();
+        while !rest.is_empty() {
+            let nl = rest.iter().position(|&b| b == b'\n').unwrap();
+            let count: usize = std::str::from_utf8(&rest[..nl]).unwrap().parse().unwrap();
+            rest = &rest[nl + 1..];
+            let width = if lists.is_empty() && bytes.windows(11).any(|w| w == b"vectorField") { 24 } else { 4 };
+            if count == 0 {
+                lists.push((0, vec![]));
+                continue;
+            }
+            assert_eq!(rest[0], b'(');
+            let payload = rest[1..1 + width * count].to_vec();
+            assert_eq!(&rest[1 + width * count..3 + width * count], b")\n");
+            rest = &rest[3 + width * count..];
+            lists.push((count, payload));
+        }
+        lists
+    }
+
+    fn labels(b: &[u8]) -> Vec<usize> {
+        b.chunks_exact(4).map(|c| i32::from_le_bytes(c.try_into().unwrap()) as usize).collect()
+    }
+
+    #[test]
+    fn binary_holds_the_same_mesh() {
+        for m in [two_tets(), hex_and_wedge()] {
+            let ascii = foam(&m, &Names::STANDARD, false).unwrap();
+            let r = read(&ascii);
+            let bin = foam(&m, &Names::STANDARD, true).unwrap();
+            let file = |name: &str| &bin.iter().find(|f| f.0.ends_with(name)).unwrap().1;
+            assert!(String::from_utf8_lossy(file("/points")).contains("format      binary;"));
+            let points = binary_lists(file("/points"));
+            let xs: Vec<f64> = points[0].1.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+            let want: Vec<f64> = r.points.iter().flat_map(|p| p.to_array()).collect();
+            assert_eq!(xs, want);
+            let faces = binary_lists(file("/faces"));
+            let (offsets, nodes) = (labels(&faces[0].1), labels(&faces[1].1));
+            assert_eq!(offsets.len(), r.faces.len() + 1);
+            let decoded: Vec<Vec<usize>> = offsets.windows(2).map(|w| nodes[w[0]..w[1]].to_vec()).collect();
+            assert_eq!(decoded, r.faces);
+            assert_eq!(labels(&binary_lists(file("/owner"))[0].1), r.owner);
+            assert_eq!(labels(&binary_lists(file("/neighbour"))[0].1), r.neighbour);
+            // The dictionaries are ASCII in both.
+            for i in 4..FOAM_FILES.len() {
+                assert_eq!(bin[i], ascii[i], "{}", FOAM_FILES[i]);
+            }
+        }
     }
 
     #[test]
@@ -746,12 +865,12 @@ mod tests {
         let n = m.faces[0].conn.len();
         m.faces[0].conn.truncate(n - 3);
         m.faces[0].face_id.pop();
-        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::UntaggedBoundary { cell: 1, .. })));
+        assert!(matches!(foam(&m, &Names::STANDARD, false), Err(FoamError::UntaggedBoundary { cell: 1, .. })));
         // Quadratic tets.
         let mut m = two_tets();
         m.cells[0].kind = CellKind::Tet10;
         m.cells[0].conn = [0, 2, 1, 4, 0, 0, 0, 0, 0, 0, 0, 1, 2, 3, 0, 0, 0, 0, 0, 0].to_vec();
-        let e = foam(&m, &Names::STANDARD).unwrap_err();
+        let e = foam(&m, &Names::STANDARD, false).unwrap_err();
         assert_eq!(e, FoamError::Quadratic { kind: CellKind::Tet10 });
         assert!(e.to_string().contains("tet4 or hex8"));
         // A third tet on the shared face.
@@ -759,19 +878,19 @@ mod tests {
         m.nodes.push(DVec3::new(0.2, 0.2, 0.5));
         m.cells[0].conn.extend([0, 1, 2, 5]);
         m.cells[0].region.push(1);
-        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::NonConforming { .. })));
+        assert!(matches!(foam(&m, &Names::STANDARD, false), Err(FoamError::NonConforming { .. })));
         // An inverted cell sees the shared face in the same order as its neighbour.
         let mut m = two_tets();
         m.cells[0].conn[..4].copy_from_slice(&[0, 1, 2, 4]);
-        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::NonConforming { .. })));
+        assert!(matches!(foam(&m, &Names::STANDARD, false), Err(FoamError::NonConforming { .. })));
         // A degenerate cell.
         let mut m = two_tets();
         m.cells[0].conn[3] = 0;
-        assert!(matches!(foam(&m, &Names::STANDARD), Err(FoamError::DegenerateCell { cell: 0 })));
+        assert!(matches!(foam(&m, &Names::STANDARD, false), Err(FoamError::DegenerateCell { cell: 0 })));
         // What every writer checks.
         let mut m = two_tets();
         m.nodes[0].x = f64::NAN;
-        assert_eq!(foam(&m, &Names::STANDARD), Err(FoamError::Volume(VolumeError::NonFinite { node: 0 })));
+        assert_eq!(foam(&m, &Names::STANDARD, false), Err(FoamError::Volume(VolumeError::NonFinite { node: 0 })));
     }
 
     #[test]
