@@ -309,10 +309,12 @@ def test_zones_split_into_region_meshes(tmp_path, openfoam):
         assert f"{region}_inlet" in names and f"{region}_outlet" in names, names
 
 
-def test_default_resolution_is_ok(tmp_path, openfoam):
-    """The default case as shipped (about 1.4 million tets)."""
+@pytest.mark.parametrize("volume", ["tet4", "hex8"])
+def test_default_resolution_is_ok(tmp_path, openfoam, volume):
+    """The default case as shipped (about 1.4 million tets, or 0.39 million hexahedra and
+    wedges)."""
     out = tmp_path / "default"
-    case = run_ok(["idealized", "--volume", "tet4", "--formats", "foam"], out)
+    case = run_ok(["idealized", "--volume", volume, "--formats", "foam"], out)
     log = foam_tool(openfoam, "checkMesh", out)
     check_mesh_ok(log)
     assert int(stat(log, "cells")) == case.report["volume_mesh"]["cells"]
