@@ -9,6 +9,7 @@ pub mod check;
 pub mod intersect;
 pub mod mesh;
 pub mod names;
+pub mod restrict;
 pub mod tags;
 pub mod tolerance;
 pub mod volume;
