@@ -37,6 +37,7 @@ use aneumesh_core::{CellKind, FaceKind, Region, VolumeMesh};
 use std::fmt;
 
 mod inp;
+pub mod mesh_complete;
 mod msh;
 mod owner;
 mod vtk;
