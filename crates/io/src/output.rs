@@ -20,9 +20,11 @@ pub struct OutputSet {
 /// Why a file was not added to an [`OutputSet`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum FileNameError {
-    /// The name is empty, `.` or `..`, or contains a path separator (`/` or `\`) or a NUL byte.
+    /// The name is empty, starts or ends with `/`, has a part that is empty, `.` or `..`, or
+    /// contains `\` or a NUL byte.
     ///
-    /// How to fix: give a plain file name; the directory is given to `commit`.
+    /// How to fix: give a plain file name, or a relative path of plain names joined by `/`
+    /// (`mesh/fluid/mesh-complete.mesh.vtu`); the directory is given to `commit`.
     NotPlain { name: String },
     /// A file of this name was added before; the second would silently replace the first.
     ///
@@ -34,7 +36,7 @@ impl std::fmt::Display for FileNameError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             FileNameError::NotPlain { name } => {
-                write!(f, "OutputSet::add: {name:?} is not a plain file name (no directories allowed)")
+                write!(f, "OutputSet::add: {name:?} is not a plain file name or a relative path of plain names")
             }
             FileNameError::Duplicate { name } => write!(f, "OutputSet::add: {name:?} was added twice"),
         }
@@ -54,7 +56,8 @@ impl OutputSet {
 
     /// Adds a file, `file_name` relative to the directory given to [`OutputSet::commit`].
     ///
-    /// A name that is empty, `.` or `..`, contains a path separator (`/` or `\`) or a NUL
+    /// A name is a file name or a relative path of file names joined by `/` (the folders are
+    /// created). A name that is empty, has an empty, `.` or `..` part, contains `\` or a NUL
     /// byte, or was already added is refused: the file is not staged, and the first refusal is
     /// kept for [`OutputSet::commit`] to report (and [`OutputSet::refused`] to show). A
     /// duplicate would otherwise mean one region's file silently replaces another's. Names
@@ -68,7 +71,8 @@ impl OutputSet {
 
     /// [`OutputSet::add`], returning a refusal instead of keeping it for `commit`.
     pub fn try_add(&mut self, file_name: &str, bytes: Vec<u8>) -> Result<(), FileNameError> {
-        if file_name.is_empty() || file_name == "." || file_name == ".." || file_name.contains(['/', '\\', '\0']) {
+        let bad_part = |p: &str| p.is_empty() || p == "." || p == ".." || p.contains(['\\', '\0']);
+        if file_name.split('/').any(bad_part) {
             return Err(FileNameError::NotPlain { name: file_name.to_string() });
         }
         if self.files.iter().any(|(n, _)| n == file_name) {
@@ -129,13 +133,18 @@ impl OutputSet {
         clean_stale_temps(dir);
         let seq = COMMIT_SEQ.fetch_add(1, Ordering::Relaxed);
         let tok = token();
-        let stage_name = |name: &str, kind: &str| dir.join(format!(".{name}.aneumesh-{tok}-{seq}.{kind}"));
+        // A temporary sits beside its target (a rename is atomic within one folder).
+        let stage_name = |name: &str, kind: &str| {
+            let (sub, base) = name.rsplit_once('/').unwrap_or(("", name));
+            dir.join(sub).join(format!(".{base}.aneumesh-{tok}-{seq}.{kind}"))
+        };
 
         // Step 1: write every temporary.
         let mut temps: Vec<PathBuf> = Vec::with_capacity(self.files.len());
         for (name, bytes) in &self.files {
             let tmp = stage_name(name, "tmp");
-            if let Err(e) = write_new(&tmp, bytes) {
+            let made = tmp.parent().map_or(Ok(()), fs::create_dir_all);
+            if let Err(e) = made.and_then(|_| write_new(&tmp, bytes)) {
                 remove_all(&temps);
                 return Err(with_context(e, format!("cannot write {}", tmp.display())));
             }
@@ -475,9 +484,18 @@ fn check_replaceable(dir: &Path) -> io::Result<bool> {
     };
     let mut names = std::collections::BTreeSet::new();
     collect_strings(&report, &mut names);
+    let mut paths = std::collections::BTreeSet::new();
+    collect_paths(&report, &mut paths);
+    let ours = |n: &str, is_file: bool| {
+        if is_file {
+            KNOWN_EXTRA.contains(&n) || names.contains(n)
+        } else {
+            folder_is_ours(dir, n, &paths)
+        }
+    };
     let mut foreign: Vec<&str> = entries
         .iter()
-        .filter(|(n, is_file)| !(*is_file && (KNOWN_EXTRA.contains(&n.as_str()) || names.contains(n.as_str()))))
+        .filter(|(n, is_file)| !ours(n, *is_file))
         .map(|(n, _)| n.as_str())
         .collect();
     if !foreign.is_empty() {
@@ -492,6 +510,36 @@ fn check_replaceable(dir: &Path) -> io::Result<bool> {
         ));
     }
     Ok(true)
+}
+
+/// Every string of the report that names a file in a folder (`mesh/fluid/...`), as written.
+fn collect_paths<'a>(v: &'a serde_json::Value, out: &mut std::collections::BTreeSet<&'a str>) {
+    match v {
+        serde_json::Value::String(s) if s.contains('/') => {
+            out.insert(s);
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|x| collect_paths(x, out)),
+        serde_json::Value::Object(m) => m.values().for_each(|x| collect_paths(x, out)),
+        _ => {}
+    }
+}
+
+/// Whether the folder `rel` of the run `dir` holds only files the run's report names by their
+/// path (and folders of such files), so a run with folders can be replaced like a flat one.
+fn folder_is_ours(dir: &Path, rel: &str, paths: &std::collections::BTreeSet<&str>) -> bool {
+    let Ok(meta) = fs::symlink_metadata(dir.join(rel)) else { return false };
+    if !meta.is_dir() || !paths.iter().any(|p| p.starts_with(&format!("{rel}/"))) {
+        return false;
+    }
+    let Ok(rd) = fs::read_dir(dir.join(rel)) else { return false };
+    rd.flatten().all(|e| {
+        let Some(name) = e.file_name().to_str().map(|n| format!("{rel}/{n}")) else { return false };
+        match e.file_type() {
+            Ok(t) if t.is_file() => paths.contains(name.as_str()),
+            Ok(t) if t.is_dir() => folder_is_ours(dir, &name, paths),
+            _ => false,
+        }
+    })
 }
 
 fn collect_strings<'a>(v: &'a serde_json::Value, out: &mut std::collections::BTreeSet<&'a str>) {
@@ -595,7 +643,8 @@ impl RunDir {
         }
         for (name, bytes) in &files.files {
             let p = self.staging.join(name);
-            write_new(&p, bytes).map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
+            let made = p.parent().map_or(Ok(()), fs::create_dir_all);
+            made.and_then(|_| write_new(&p, bytes)).map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
         }
         sync_dir(&self.staging);
         // The target may have changed since `prepare` (another run into it): check again.

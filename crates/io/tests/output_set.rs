@@ -142,13 +142,13 @@ fn duplicate_names_fail_the_commit_and_write_nothing() {
 
 #[test]
 fn names_with_directories_are_refused() {
-    for bad in ["", ".", "..", "sub/lumen.stl", "..\\lumen.stl", "/abs.stl", "nul\0.stl"] {
+    for bad in ["", ".", "..", "sub/../lumen.stl", "sub//lumen.stl", "sub/", "..\\lumen.stl", "/abs.stl", "nul\0.stl"] {
         let mut s = OutputSet::new();
         assert_eq!(s.try_add(bad, vec![]), Err(FileNameError::NotPlain { name: bad.into() }), "{bad:?}");
         s.add(bad, vec![]);
         assert!(s.file_names().is_empty());
         let e = s.refused().unwrap().to_string();
-        assert!(e.contains("not a plain file name"), "{e}");
+        assert!(e.contains("not a plain file name or a relative path"), "{e}");
         let dir = scratch("not_plain").join("out");
         assert_eq!(s.commit(&dir).unwrap_err().kind(), std::io::ErrorKind::InvalidInput);
         assert!(!dir.exists());
@@ -197,5 +197,32 @@ fn run_dir_replaces_a_run_whole_and_refuses_foreign_folders() {
     fs::remove_file(dir.join("notes.txt")).unwrap();
     assert!(aneumesh_io::remove_run(&dir).unwrap());
     assert_eq!(listing(&root), ["foreign"]);
+    fs::remove_dir_all(&root).unwrap();
+}
+
+/// Files in folders (`mesh/fluid/...`): written by both commits, and a run holding them is
+/// replaced whole, unless a folder holds a file its report does not name.
+#[test]
+fn runs_with_folders_are_written_and_replaced() {
+    use aneumesh_io::{is_not_a_run_dir, RunDir};
+    let root = scratch("folders");
+    let dir = root.join("out");
+    let mut run = set(&[("mesh/fluid/mesh-complete.mesh.vtu", b"vtu"), ("mesh/fluid/mesh-surfaces/a.vtp", b"a")]);
+    let report = "{\"tool\": \"aneumesh\", \"files\": [\"mesh/fluid/mesh-complete.mesh.vtu\", \"mesh/fluid/mesh-surfaces/a.vtp\"]}";
+    run.add("report.json", report.as_bytes().to_vec());
+    RunDir::prepare(&dir).unwrap().commit(&run).unwrap();
+    assert_eq!(fs::read(dir.join("mesh/fluid/mesh-surfaces/a.vtp")).unwrap(), b"a");
+    // The earlier run is ours, folders and all: replaced.
+    RunDir::prepare(&dir).unwrap().commit(&run).unwrap();
+    assert_eq!(listing(&dir), ["mesh", "report.json"]);
+    // A file the report does not name, deep in a folder, makes the folder foreign.
+    fs::write(dir.join("mesh/fluid/mesh-surfaces/notes.txt"), b"mine").unwrap();
+    let e = RunDir::prepare(&dir).unwrap_err();
+    assert!(is_not_a_run_dir(&e) && e.to_string().contains("mesh"), "{e}");
+    // The per-file commit makes the folders too.
+    let shared = root.join("shared");
+    set(&[("a/b/c.txt", b"c")]).commit(&shared).unwrap();
+    assert_eq!(fs::read(shared.join("a/b/c.txt")).unwrap(), b"c");
+    assert_eq!(listing(&shared.join("a/b")), ["c.txt"]);
     fs::remove_dir_all(&root).unwrap();
 }
