@@ -87,6 +87,7 @@ pub(crate) fn options(a: &mut Vec<String>, o: &Options) {
         push(a, "formats", f.iter().map(|f| f.name()).collect::<Vec<_>>().join(","));
     }
     push_opt(a, "volume", o.volume.map(|v| v.name()));
+    push_opt(a, "volume_regions", o.volume_regions.as_ref());
     if o.wall_layers != d.wall_layers {
         push(a, "wall_layers", o.wall_layers);
     }

@@ -39,6 +39,7 @@ mod error;
 pub mod inputs;
 mod names;
 mod pipeline;
+mod regions;
 pub mod preview;
 pub mod report;
 mod request;

@@ -406,8 +406,13 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
             global_node_ids: gids,
         });
     }
+    // `volume_regions`: the part every volume format writes (the report keeps the whole).
+    let written = match &volume {
+        Some(vm) => crate::regions::written(o.volume_regions.as_deref(), vm, case.names)?,
+        None => None,
+    };
     let volume_files = match &volume {
-        Some(vm) => add_volume(&mut out, vm, case, &formats, o)?,
+        Some(vm) => add_volume(&mut out, written.as_ref().map_or(vm, |w| &w.0), case, &formats, o)?,
         None => Vec::new(),
     };
     let t_encode = t0.elapsed();
@@ -422,6 +427,9 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         times: [t_loft, t_sample, t_volume, t_encode],
     })?;
     report.warnings.extend(warnings);
+    if let (Some((w, keep)), Some(Some(vr))) = (&written, report.volume_mesh.as_mut()) {
+        vr.written = Some(report::written_volume(w, keep, case.names));
+    }
     if o.preview {
         let title = o.preview_title.clone().unwrap_or_default();
         let png = crate::preview::render(&title, &report, &surfaces, crate::preview::DEFAULT_SIZE);
@@ -452,6 +460,9 @@ fn ignored_option_warnings(o: &Options, formats: &[Format], report: &Report) -> 
             if let Some(h) = o.bl_first_height {
                 ignored.push(format!("bl_first_height = {}", crate::short(h)));
             }
+            if let Some(r) = &o.volume_regions {
+                ignored.push(format!("volume_regions = {r}"));
+            }
             if !ignored.is_empty() {
                 w.push(format!("{} ignored: they set up the volume mesh, and no volume was asked for (volume: tet4, tet10 or hex8)", ignored.join(", ")));
             }
@@ -467,7 +478,7 @@ fn ignored_option_warnings(o: &Options, formats: &[Format], report: &Report) -> 
             if !formats.iter().any(|f| f.is_volume_only() || *f == Format::Vtk) {
                 let names: Vec<String> = formats.iter().map(|f| f.to_string()).collect();
                 w.push(format!(
-                    "volume = {}: formats = {} holds no volume format, so the volume mesh is built (report.json has its quality) but not written; add msh, msh22, vtu, inp or vtk to write it",
+                    "volume = {}: formats = {} holds no volume format, so the volume mesh is built (report.json has its quality) but not written; add msh, msh22, vtu, inp, mesh-complete or vtk to write it",
                     crate::Named::name(kind),
                     names.join(",")
                 ));
@@ -511,6 +522,10 @@ fn add_volume(
             Format::Msh22 => ("mesh_v22.msh", aneumesh_io::volume::msh22(vm, &names, o.binary)),
             Format::Inp => ("mesh.inp", aneumesh_io::volume::inp(vm, &names, o.inp_hex_type).map(String::into_bytes)),
             Format::Vtk => ("mesh.vtk", aneumesh_io::volume::vtk_volume(vm, o.binary)),
+            Format::MeshComplete => {
+                files.extend(crate::regions::mesh_complete(out, vm, o.binary)?);
+                continue;
+            }
             Format::Vtu => {
                 let vtu = aneumesh_io::volume::vtu(vm, o.binary).map_err(|e| writing("mesh.vtu")(&e))?;
                 out.add("mesh.vtu", vtu.into_bytes());

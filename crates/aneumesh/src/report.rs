@@ -224,6 +224,31 @@ pub struct VolumeMeshReport {
     pub thresholds: Thresholds,
     pub regions: Vec<VolumeRegionReport>,
     pub files: Vec<String>,
+    /// With `volume_regions`: the part the volume files hold (absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub written: Option<WrittenVolumeReport>,
+}
+
+/// The regions written with `volume_regions`, and the counts of the written mesh.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct WrittenVolumeReport {
+    pub regions: Vec<String>,
+    pub nodes: usize,
+    pub cells: usize,
+    pub tagged_faces: usize,
+    pub face_ids: Vec<u32>,
+}
+
+/// The report of the written part `w` of the volume mesh, regions `keep`.
+pub(crate) fn written_volume(w: &VolumeMesh, keep: &[u32], names: sweep::cases::RegionSet) -> WrittenVolumeReport {
+    WrittenVolumeReport {
+        regions: keep.iter().map(|&id| sweep::cases::region_name(names, id)).collect(),
+        nodes: w.nodes.len(),
+        cells: w.cell_count(),
+        tagged_faces: w.face_count(),
+        face_ids: w.face_ids(),
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -550,6 +575,7 @@ fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> crate::Resul
         },
         regions,
         files: files.to_vec(),
+        written: None,
     })
 }
 

@@ -328,6 +328,8 @@ pub struct Options {
     pub formats: Option<Vec<Format>>,
     #[serde(with = "serde_named_opt")]
     pub volume: Option<Element>,
+    /// `fluid`, `solid` or a comma list of region names: the regions the volume formats write.
+    pub volume_regions: Option<String>,
     pub wall_layers: usize,
     pub ilt_layers: Option<usize>,
     pub bl_first_height: Option<f64>,
@@ -357,6 +359,7 @@ impl Default for Options {
         Options {
             formats: None,
             volume: None,
+            volume_regions: None,
             wall_layers: 2,
             ilt_layers: None,
             bl_first_height: None,

@@ -308,6 +308,10 @@ pub struct Common {
     /// nodes on the true surfaces) or hexahedra (wedges where the grid closes).
     #[arg(long, value_parser = choice::<Element>())]
     pub volume: Option<Element>,
+    /// Regions the volume formats write: fluid (the lumen), solid (every other region) or a
+    /// comma list of region names (lumen,ilt,wall, ...); default all.
+    #[arg(long, requires = "volume")]
+    pub volume_regions: Option<String>,
     /// Elements through the thickness of each wall layer (needs --volume; refused without it).
     #[arg(long, default_value_t = 2, requires = "volume")]
     pub wall_layers: usize,
@@ -532,6 +536,7 @@ fn options(c: &Common) -> Options {
     Options {
         formats: c.formats.clone(),
         volume: c.volume,
+        volume_regions: c.volume_regions.clone(),
         wall_layers: c.wall_layers,
         ilt_layers: c.ilt_layers,
         bl_first_height: c.bl_first_height,
@@ -582,6 +587,7 @@ mod tests {
         Options {
             formats: Some(vec![Format::Msh22, Format::Inp, Format::Stl]),
             volume: Some(Element::Tet10),
+            volume_regions: Some("ilt,wall".into()),
             wall_layers: 3,
             ilt_layers: Some(4),
             bl_first_height: Some(0.05),

@@ -4,7 +4,7 @@ use aneumesh_core::Named;
 use std::fmt;
 
 /// An output format: surfaces (stl, obj, vtk, vtp) and, with a volume mesh, the volume formats
-/// (msh, msh22, vtu, inp; vtk is then the legacy volume mesh).
+/// (msh, msh22, vtu, inp, mesh-complete; vtk is then the legacy volume mesh).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Format {
@@ -16,6 +16,8 @@ pub enum Format {
     Msh22,
     Vtu,
     Inp,
+    /// SimVascular's mesh-complete folders, one per domain (`volume::mesh_complete`).
+    MeshComplete,
 }
 
 impl Named for Format {
@@ -29,13 +31,14 @@ impl Named for Format {
         ("msh22", Format::Msh22),
         ("vtu", Format::Vtu),
         ("inp", Format::Inp),
+        ("mesh-complete", Format::MeshComplete),
     ];
 }
 
 impl Format {
     /// Whether only a volume mesh can be written in this format.
     pub fn is_volume_only(self) -> bool {
-        matches!(self, Format::Msh | Format::Msh22 | Format::Vtu | Format::Inp)
+        matches!(self, Format::Msh | Format::Msh22 | Format::Vtu | Format::Inp | Format::MeshComplete)
     }
 }
 

@@ -482,8 +482,8 @@ def sections(config: Union[PathLike, Dict[str, Any]], **options: Any) -> Model:
             ``layers``).
         **options: the options of every mode, the CLI's flags with ``_`` for ``-``:
             ``formats`` (list: ``stl``, ``obj``, ``vtk``, ``vtp``; with a volume ``msh``,
-            ``msh22``, ``vtu``, ``inp``), ``volume`` (``tet4``, ``tet10``, ``hex8``),
-            ``wall_layers``, ``ilt_layers``, ``bl_first_height``, ``bl_growth``, ``bl_count``,
+            ``msh22``, ``vtu``, ``inp``, ``mesh-complete``), ``volume`` (``tet4``, ``tet10``,
+            ``hex8``), ``volume_regions`` (``fluid``, ``solid`` or ``"ilt,wall"``), ``wall_layers``, ``ilt_layers``, ``bl_first_height``, ``bl_growth``, ``bl_count``,
             ``binary``, ``stl_ascii``, ``vtp_binary``, ``inp_hex_type`` (``C3D8I``, ``C3D8R``,
             ``C3D8``), ``edge_length``, ``segments``,
             ``chord_tol``, ``extend_inlet``, ``extend_outlet``, ``ilt_cutoff``, ``interp``,
