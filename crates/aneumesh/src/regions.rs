@@ -47,11 +47,7 @@ pub(crate) fn select(spec: &str, vm: &VolumeMesh, names: RegionSet) -> Result<Ve
 
 /// The part of `vm` that the volume formats write: all of it without `volume_regions`, else
 /// the selected regions (`VolumeMesh::restrict`) and their ids.
-pub(crate) fn written(
-    spec: Option<&str>,
-    vm: &VolumeMesh,
-    names: RegionSet,
-) -> Result<Option<(VolumeMesh, Vec<u32>)>> {
+pub(crate) fn written(spec: Option<&str>, vm: &VolumeMesh, names: RegionSet) -> Result<Option<(VolumeMesh, Vec<u32>)>> {
     let Some(spec) = spec else { return Ok(None) };
     let keep = select(spec, vm, names)?;
     Ok(Some((vm.restrict(&keep).0, keep)))
@@ -102,7 +98,10 @@ mod tests {
         assert_eq!(select("wall, lumen,wall", &m, RegionSet::Layered).unwrap(), vec![1, 6]);
         assert_eq!(select("aneurysm_solid,ILT", &m, RegionSet::Aneupy).unwrap(), vec![2, 6]);
         let e = select("lumen,media", &m, RegionSet::Layered).unwrap_err().to_string();
-        assert!(e.contains("volume_regions = lumen,media") && e.contains("\"media\"") && e.contains("lumen, ilt, wall"), "{e}");
+        assert!(
+            e.contains("volume_regions = lumen,media") && e.contains("\"media\"") && e.contains("lumen, ilt, wall"),
+            "{e}"
+        );
         let e = select("solid", &mesh(vec![1]), RegionSet::Layered).unwrap_err().to_string();
         assert!(e.contains("selects no region") && e.contains("its regions: lumen"), "{e}");
         assert!(select("", &m, RegionSet::Layered).is_err());

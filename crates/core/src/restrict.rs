@@ -158,14 +158,8 @@ mod tests {
     /// 0-1-3 and 1-2-3 (apexes 4 and 5). Tagged: every boundary face of the union (id 5, 11)
     /// and the two interface faces (id 1), oriented out of region 1.
     fn two_regions(quadratic: bool) -> VolumeMesh {
-        let nodes = vec![
-            DVec3::ZERO,
-            DVec3::X,
-            DVec3::Y,
-            DVec3::Z,
-            DVec3::new(0.5, -1.0, 0.5),
-            DVec3::new(1.0, 1.0, 1.0),
-        ];
+        let nodes =
+            vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::new(0.5, -1.0, 0.5), DVec3::new(1.0, 1.0, 1.0)];
         let tets = [[0u32, 1, 2, 3], [0, 1, 3, 4], [1, 2, 3, 5]];
         let mut m = VolumeMesh {
             nodes,

@@ -493,11 +493,8 @@ fn check_replaceable(dir: &Path) -> io::Result<bool> {
             folder_is_ours(dir, n, &paths)
         }
     };
-    let mut foreign: Vec<&str> = entries
-        .iter()
-        .filter(|(n, is_file)| !ours(n, *is_file))
-        .map(|(n, _)| n.as_str())
-        .collect();
+    let mut foreign: Vec<&str> =
+        entries.iter().filter(|(n, is_file)| !ours(n, *is_file)).map(|(n, _)| n.as_str()).collect();
     if !foreign.is_empty() {
         foreign.sort_unstable();
         let shown: Vec<&str> = foreign.iter().take(5).copied().collect();
@@ -644,7 +641,8 @@ impl RunDir {
         for (name, bytes) in &files.files {
             let p = self.staging.join(name);
             let made = p.parent().map_or(Ok(()), fs::create_dir_all);
-            made.and_then(|_| write_new(&p, bytes)).map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
+            made.and_then(|_| write_new(&p, bytes))
+                .map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
         }
         sync_dir(&self.staging);
         // The target may have changed since `prepare` (another run into it): check again.

@@ -271,7 +271,9 @@ mod tests {
     fn mixed_kinds_are_refused_and_quadratic_faces_are_vtu() {
         let name = |id: u32| crate::default_face_name(id);
         let e = domain_files(&pair(CellKind::Hex8), "fluid", &[1], &name, false).unwrap_err();
-        assert!(matches!(&e, MeshCompleteError::MixedKinds { kinds, .. } if kinds == &[CellKind::Tet4, CellKind::Hex8]));
+        assert!(
+            matches!(&e, MeshCompleteError::MixedKinds { kinds, .. } if kinds == &[CellKind::Tet4, CellKind::Hex8])
+        );
         assert!(e.to_string().contains("fluid domain has tet4 and hex8 cells"), "{e}");
         // A tet10 domain writes 22-typed UnstructuredGrid faces.
         let mut m = pair(CellKind::Tet4);
