@@ -300,7 +300,8 @@ pub struct Common {
     pub out: PathBuf,
     /// Formats to write, comma separated. Surfaces: stl, obj, vtk, vtp (default: all four).
     /// With --volume: msh (Gmsh 4.1), msh22 (Gmsh 2.2), vtu (mesh.vtu plus one mesh_<face>.vtp
-    /// per tagged face), inp (Abaqus), vtk (legacy volume), and stl, obj, vtp for the region
+    /// per tagged face), inp (Abaqus), vtk (legacy volume), mesh-complete (SimVascular /
+    /// svMultiPhysics folders mesh/fluid, mesh/solid), and stl, obj, vtp for the region
     /// surfaces too (default: msh,vtu).
     #[arg(long, value_delimiter = ',', value_parser = choice::<Format>())]
     pub formats: Option<Vec<Format>>,
