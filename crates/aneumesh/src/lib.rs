@@ -40,6 +40,7 @@ pub mod inputs;
 mod names;
 mod pipeline;
 pub mod preview;
+mod regions;
 pub mod report;
 mod request;
 mod sections;

@@ -4,7 +4,7 @@ use aneumesh_core::Named;
 use std::fmt;
 
 /// An output format: surfaces (stl, obj, vtk, vtp) and, with a volume mesh, the volume formats
-/// (msh, msh22, vtu, inp, foam; vtk is then the legacy volume mesh).
+/// (msh, msh22, vtu, inp, foam, mesh-complete; vtk is then the legacy volume mesh).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Format {
@@ -18,6 +18,8 @@ pub enum Format {
     Inp,
     /// OpenFOAM's `constant/polyMesh` and a minimal `system` (checkMesh runs on it).
     Foam,
+    /// SimVascular's mesh-complete folders, one per domain (`volume::mesh_complete`).
+    MeshComplete,
 }
 
 impl Named for Format {
@@ -32,13 +34,14 @@ impl Named for Format {
         ("vtu", Format::Vtu),
         ("inp", Format::Inp),
         ("foam", Format::Foam),
+        ("mesh-complete", Format::MeshComplete),
     ];
 }
 
 impl Format {
     /// Whether only a volume mesh can be written in this format.
     pub fn is_volume_only(self) -> bool {
-        matches!(self, Format::Msh | Format::Msh22 | Format::Vtu | Format::Inp | Format::Foam)
+        matches!(self, Format::Msh | Format::Msh22 | Format::Vtu | Format::Inp | Format::Foam | Format::MeshComplete)
     }
 }
 

@@ -38,6 +38,7 @@ use std::fmt;
 
 mod foam;
 mod inp;
+pub mod mesh_complete;
 mod msh;
 mod owner;
 mod vtk;
