@@ -31,6 +31,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod accuracy;
 mod argv;
 pub mod budget;
 mod cases;

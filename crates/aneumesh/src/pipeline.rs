@@ -315,7 +315,8 @@ pub fn resolution(o: &Options) -> Resolution {
         // A volume mesh extrudes the cross-section from ring to ring; keeping rings within
         // three lumen spacings keeps its tetrahedra well shaped (ARCHITECTURE.md).
         max_aspect: o.volume.map(|_| 3.0),
-        ilt_cutoff: o.ilt_cutoff,
+        // Raised in volume runs, against slivers where a thrombus thins out (`accuracy`).
+        ilt_cutoff: crate::accuracy::ilt_cutoff(o),
         ..Resolution::default()
     }
 }
@@ -367,10 +368,10 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     let res = resolution(o);
     let mut volume_opts = o.volume.map(|kind| volume_options(o, kind)).transpose()?;
     check_memory(case, o, &res, volume_opts.as_ref())?;
-    let model = sweep::build_model(&case.loft, &case.stack, &res, tol)?;
+    let mut warnings = Vec::new();
+    let model = crate::accuracy::sample(case, o, &res, tol, &mut warnings)?;
     let t_sample = t0.elapsed();
     let formats = formats(o)?;
-    let mut warnings = Vec::new();
     if let Some(v) = volume_opts.as_mut() {
         if let (Some(m), Some(t)) = (v.ilt_layers, tetmesh::ilt_thickness(&model)) {
             let useful = useful_ilt_layers(t, v.edge_length);
@@ -429,6 +430,7 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         report.preview = Some("preview.png".into());
     }
     report.warnings.extend(ignored_option_warnings(o, &formats, &report));
+    report.warnings.extend(crate::accuracy::volume_error_warnings(&report.regions));
     out.add("report.json", report.to_json().into_bytes());
     Ok(Build { report, surfaces, volume, out })
 }

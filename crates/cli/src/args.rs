@@ -308,7 +308,7 @@ pub struct Common {
     /// nodes on the true surfaces) or hexahedra (wedges where the grid closes).
     #[arg(long, value_parser = choice::<Element>())]
     pub volume: Option<Element>,
-    /// Elements through the thickness of each wall layer (needs --volume; refused without it).
+    /// Elements through the thickness of each wall layer, at most: a layer thinner than that many elements of 0.4 times its longest edge gets fewer, at least 1 (needs --volume; refused without it).
     #[arg(long, default_value_t = 2, requires = "volume")]
     pub wall_layers: usize,
     /// Elements through the thrombus (default: one per edge length of its largest thickness, at least 2).
@@ -336,7 +336,7 @@ pub struct Common {
     /// of a nearly incompressible wall), reduced integration, or the full-integration brick.
     #[arg(long, value_parser = choice::<InpHexType>(), default_value = "C3D8I")]
     pub inp_hex_type: InpHexType,
-    /// Target edge length along and around the vessel [mm].
+    /// Target edge length along and around the vessel [mm]; around, at least 112 segments at 1 mm and below, 112 / edge length above it, down to 16 (the report warns when a region's volume is then more than 0.1% off).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub edge_length: f64,
     /// Segments around (overrides the edge length around).
@@ -352,7 +352,7 @@ pub struct Common {
     /// Straight flow extension after the outlet, in lumen diameters (<surface>_outlet_extension).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub extend_outlet: f64,
-    /// Treat thrombus thinner than this [mm] as absent at a ring (trims the thin knife edge where it ends; default 0 keeps all).
+    /// Treat thrombus thinner than this [mm] as absent at a ring (trims the thin knife edge where it ends; default 0 keeps all; volume runs raise it to a tenth of the edge length, against slivers).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub ilt_cutoff: f64,
     /// Interpolation of sections between stations: shape-preserving C1 (no overshoot) or C2 natural cubic.

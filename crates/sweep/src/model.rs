@@ -27,9 +27,13 @@ pub struct Resolution {
     pub segments: Option<usize>,
     /// Largest distance between a chord and the true surface, mm (around and along).
     pub chord_tol: Option<f64>,
-    /// At least this many segments around unless `segments` is given: 112 keeps the volume
-    /// of an inscribed polygon within 0.053% of the circle's ((2 pi / n)^2 / 6), leaving room
-    /// for the error along inside the 0.1% users expect of a default mesh, whatever the size.
+    /// The floor on the segments around at the default 1 mm edge length, unless `segments` is
+    /// given: 112 keeps the volume of an inscribed polygon within 0.053% of the circle's
+    /// ((2 pi / n)^2 / 6), leaving room for the error along inside the 0.1% users expect of a
+    /// default mesh, whatever the size. The floor scales as `min_segments / edge_length` (mm),
+    /// between [`MIN_SEGMENTS_AROUND`] and `min_segments`, so the polygon's volume error
+    /// grows with the square of the edge length, as the chordal error does, and a coarser edge
+    /// length makes a coarser grid (`chord_tol` still asks for more where it is given).
     pub min_segments: usize,
     /// Without an explicit chordal tolerance, the profile chord deviation allowed along the
     /// vessel is this fraction of the edge length.
@@ -59,6 +63,10 @@ impl Default for Resolution {
         }
     }
 }
+
+/// The fewest segments around the edge length's floor goes down to (an inscribed 16-gon has
+/// 2.6% less area than its circle, which the report then warns about).
+pub const MIN_SEGMENTS_AROUND: usize = 16;
 
 /// The most segments around a grid may have (given or computed).
 pub const MAX_SEGMENTS: usize = 100_000;
@@ -406,8 +414,9 @@ fn segments(r_max: f64, res: &Resolution) -> Result<(usize, Cause), SweepError> 
             want = (by_chord, Cause::new("chord_tol", short(tol), "use a larger chord_tol"));
         }
     }
-    if res.min_segments as f64 > want.0 {
-        want = (res.min_segments as f64, Cause::new("min_segments", res.min_segments, "use a smaller min_segments"));
+    let floor = segments_floor(res);
+    if floor as f64 > want.0 {
+        want = (floor as f64, Cause::new("min_segments", res.min_segments, "use a smaller min_segments"));
     }
     // The rounding to a multiple of 8 below keeps a count of at most MAX_SEGMENTS (a multiple of
     // 8) within it.
@@ -425,7 +434,15 @@ fn segments(r_max: f64, res: &Resolution) -> Result<(usize, Cause), SweepError> 
         n = n.max((std::f64::consts::PI / c).ceil() as usize);
     }
     // A multiple of 8 keeps the grid symmetric about both frame axes.
-    Ok((n.max(res.min_segments).div_ceil(8) * 8, want.1))
+    Ok((n.max(floor).div_ceil(8) * 8, want.1))
+}
+
+/// The volume floor on the segments around: `min_segments` at an edge length of 1 mm and
+/// below, `min_segments / edge_length` above it, never below [`MIN_SEGMENTS_AROUND`] (nor a
+/// smaller `min_segments`). Validated fields keep the quotient finite and positive.
+fn segments_floor(res: &Resolution) -> usize {
+    let scaled = (res.min_segments as f64 / res.edge_length.max(1.0)).ceil() as usize;
+    scaled.clamp(MIN_SEGMENTS_AROUND.min(res.min_segments), res.min_segments)
 }
 
 /// An estimate of the caps' interior points at both ends, for `n` segments: a disk's cap has

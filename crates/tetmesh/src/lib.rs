@@ -6,6 +6,7 @@
 //! neighbours or intersections, because the structure of the sweep gives them.
 
 pub mod error;
+pub mod layers;
 pub mod mesher;
 pub mod quality;
 

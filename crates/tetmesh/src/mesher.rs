@@ -64,7 +64,8 @@ pub struct BoundaryLayer {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VolumeOptions {
     pub element: Element,
-    /// Elements through the thickness of each wall layer.
+    /// Elements through the thickness of each wall layer, at most: a layer too thin for them
+    /// against the edges along it gets fewer, at least one (`layers::wall_sublayers`).
     pub wall_layers: usize,
     /// Elements through the thrombus; `None` grades the count with its largest thickness (one
     /// per edge length, at least 2). Element heights follow the local thickness, so they thin
@@ -307,7 +308,8 @@ fn template_rows(opts: &VolumeOptions, model: &Model) -> Result<(Vec<Row>, usize
             };
             ilt_count
         } else {
-            opts.wall_layers
+            // Fewer in a layer too thin for them against its edges (`layers`).
+            crate::layers::wall_sublayers(model, b, opts.wall_layers)
         };
         for i in 1..m {
             rows.push(Row::Sub(b, i as f64 / m as f64));
