@@ -77,10 +77,15 @@ def test_groups_and_hierarchy(gmsh_api, meshes, name):
         all_tags, _, _ = gmsh.model.mesh.getNodes()
         per_entity = sum(len(gmsh.model.mesh.getNodes(d, t)[0]) for d, t in gmsh.model.getEntities())
         assert per_entity == len(all_tags) == len(set(all_tags.tolist()))
-        # A surface's own nodes (no boundary) are used by its elements and of no other surface.
+        # A surface's own nodes (no boundary) are of no other surface. An annulus one element
+        # thick (the cap of a 1 mm wall layer against 3 mm edges, which gets one element
+        # through it) has every node on its two curves and none of its own; gmsh keeps such a
+        # mesh (test_generate_3d_keeps_the_mesh).
+        seen: set = set()
         for d, t in surfaces:
-            own, _, _ = gmsh.model.mesh.getNodes(d, t)
-            assert len(own), (d, t)
+            own = set(gmsh.model.mesh.getNodes(d, t)[0].tolist())
+            assert not own & seen, (d, t)
+            seen |= own
     finally:
         gmsh.clear()
 

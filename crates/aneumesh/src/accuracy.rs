@@ -22,9 +22,13 @@ pub const VOLUME_ERROR_WARN: f64 = 1e-3;
 /// The thrombus cut-off a run samples with: the user's, raised to a tenth of the edge length
 /// in volume runs.
 pub fn ilt_cutoff(o: &Options) -> f64 {
-    match o.volume {
-        Some(_) => o.ilt_cutoff.max(VOLUME_ILT_CUTOFF_RATIO * o.edge_length),
-        None => o.ilt_cutoff,
+    // A cut-off or edge length that is not a valid length is passed on as given, for the
+    // sweep to refuse by name.
+    let valid = |x: f64| x.is_finite() && x >= 0.0;
+    if o.volume.is_some() && valid(o.ilt_cutoff) && valid(o.edge_length) {
+        o.ilt_cutoff.max(VOLUME_ILT_CUTOFF_RATIO * o.edge_length)
+    } else {
+        o.ilt_cutoff
     }
 }
 

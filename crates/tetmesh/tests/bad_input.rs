@@ -68,9 +68,32 @@ fn huge_meshes_are_refused_from_an_estimate() {
     let (loft, model) = thrombus_case(&Resolution { edge_length: 0.5, segments: Some(2048), ..Default::default() });
     let o = VolumeOptions { ilt_layers: Some(2), ..Default::default() };
     input_error(mesh_volume(&loft, &model, &o), "segments", &["nodes", &MAX_NODES.to_string()]);
-    // Many rows on a moderate grid: the wall layers are what asks for the nodes.
+    // Many rows on a moderate grid: the boundary layers are what asks for the nodes. (Wall
+    // layers no longer can: a count beyond what fits the layer's thickness against its edges
+    // is lowered to that, `tetmesh::layers`, as the test below shows.)
     let (loft, model) = thrombus_case(&Resolution { edge_length: 1.0, segments: Some(1024), ..Default::default() });
-    input_error(mesh_volume(&loft, &model, &VolumeOptions { wall_layers: MAX_LAYERS, ..o }), "wall_layers", &["nodes"]);
+    let bl = BoundaryLayer { first_height: 1e-4, growth: 1.0, count: MAX_LAYERS };
+    input_error(mesh_volume(&loft, &model, &VolumeOptions { boundary_layer: Some(bl), ..o }), "bl_count", &["nodes"]);
+}
+
+#[test]
+fn wall_layers_beyond_what_fits_build_the_mesh_of_the_count_that_fits() {
+    // 1 mm layers against 2 mm edges: one element of at least 0.4 times the edge fits, so any
+    // larger count, up to the limit, builds the very mesh of one, and the 6 mm thrombus keeps
+    // its own count (the rule is for wall layers only).
+    let (loft, model) = thrombus_case(&Resolution { edge_length: 2.0, segments: Some(32), ..Default::default() });
+    let one = mesh_volume(&loft, &model, &VolumeOptions { wall_layers: 1, edge_length: 2.0, ..Default::default() });
+    let many =
+        mesh_volume(&loft, &model, &VolumeOptions { wall_layers: MAX_LAYERS, edge_length: 2.0, ..Default::default() });
+    let (one, many) = (one.unwrap(), many.unwrap());
+    assert_eq!(one.nodes, many.nodes);
+    assert_eq!(one.cells, many.cells);
+    // On a grid fine enough for two, two are kept.
+    let (_, model) = thrombus_case(&Resolution { edge_length: 1.0, ..Default::default() });
+    for b in 2..model.stack().boundaries().len() {
+        assert_eq!(tetmesh::layers::wall_sublayers(&model, b, 2), 2, "boundary {b}");
+        assert_eq!(tetmesh::layers::wall_sublayers(&model, b, 5), 2, "boundary {b}");
+    }
 }
 
 #[test]
