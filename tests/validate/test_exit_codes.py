@@ -114,7 +114,11 @@ def test_volume_without_a_volume_format_and_cutoff_above_the_thrombus_warn(tmp_p
     assert "ilt_cutoff = 5 mm is not below the thrombus's largest thickness (3 mm)" in c.proc.stderr
     assert any("ilt_cutoff" in w for w in c.report["warnings"])
     c = run_ok(["idealized", "--wall-thickness-ilt", "3", "--ilt-cutoff", "1", *FAST], tmp_path / "y")
-    assert c.report["warnings"] == []
+    # At 3 mm the 40 segments around lose more than 0.1% of every region's volume, which the
+    # report says (issue 13, part 6); nothing else is warned about.
+    volume = [w for w in c.report["warnings"] if "off the exact loft's" in w]
+    assert len(volume) == len(c.report["regions"]), c.report["warnings"]
+    assert len(c.report["warnings"]) == len(volume), c.report["warnings"]
 
 
 def test_cohort_spec_wall_layers_without_volume_is_refused(tmp_path):

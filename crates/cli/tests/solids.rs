@@ -279,7 +279,10 @@ fn crossing_solids_obey_inclusion_exclusion() {
     );
     let union = write_config("union", &serde_json::json!({"solids": solids, "regions": {"lumen": "(a + b)"}}));
     let out = temp("crossing");
-    let report = run_ok(&split, &["--formats", "obj", "--edge-length", "1.5"], &out);
+    // 112 segments, as every edge length used to get: at the 80 that 1.5 mm now gives, the
+    // b - a boolean's lumen wall does not conform to a & b's (the same with the earlier binary
+    // and --segments 80; a csg matter, reported).
+    let report = run_ok(&split, &["--formats", "obj", "--edge-length", "1.5", "--segments", "112"], &out);
     let meshes = check_regions(&report, &out);
     let vol = |n: &str| region(&report, n)["volume"].as_f64().unwrap();
     let solid = |n: &str| {
@@ -305,7 +308,7 @@ fn crossing_solids_obey_inclusion_exclusion() {
         assert_eq!(f["conforming"], true, "{f}");
     }
     let out2 = temp("union");
-    let u = run_ok(&union, &["--formats", "obj", "--edge-length", "1.5"], &out2);
+    let u = run_ok(&union, &["--formats", "obj", "--edge-length", "1.5", "--segments", "112"], &out2);
     check_regions(&u, &out2);
     let vu = region(&u, "lumen")["volume"].as_f64().unwrap();
     assert!(rel(vu, solid("a") + solid("b") - vol("lumen")) < 1e-9);
