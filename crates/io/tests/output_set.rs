@@ -150,7 +150,7 @@ fn names_with_directories_are_refused() {
         s.add(bad, vec![]);
         assert!(s.file_names().is_empty());
         let e = s.refused().unwrap().to_string();
-        assert!(e.contains("not a plain file name or a relative path"), "{e}");
+        assert!(e.contains("not a plain file name, nor plain names joined by"), "{e}");
         let dir = scratch("not_plain").join("out");
         assert_eq!(s.commit(&dir).unwrap_err().kind(), std::io::ErrorKind::InvalidInput);
         assert!(!dir.exists());
