@@ -94,22 +94,60 @@ impl VolumeMesh {
 
     /// Sorted, de-duplicated region ids present.
     pub fn region_ids(&self) -> Vec<u32> {
-        let mut v: Vec<u32> = self.cells.iter().flat_map(|b| b.region.iter().copied()).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
+        distinct_sorted(self.cells.iter().flat_map(|b| b.region.iter().copied()))
     }
 
     /// Sorted, de-duplicated face tag ids present.
     pub fn face_ids(&self) -> Vec<u32> {
-        let mut v: Vec<u32> = self.faces.iter().flat_map(|b| b.face_id.iter().copied()).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
+        distinct_sorted(self.faces.iter().flat_map(|b| b.face_id.iter().copied()))
     }
+}
+
+/// The distinct values of `ids`, ascending. A mesh has millions of cells but a handful of
+/// ids, so they are inserted into a short sorted list (runs of one id skip even the search)
+/// rather than all sorted: the writers ask for them several times per file.
+fn distinct_sorted(ids: impl Iterator<Item = u32>) -> Vec<u32> {
+    let mut v: Vec<u32> = Vec::new();
+    let mut last = None;
+    for id in ids {
+        if last == Some(id) {
+            continue;
+        }
+        last = Some(id);
+        if let Err(i) = v.binary_search(&id) {
+            v.insert(i, id);
+        }
+    }
+    v
 }
 
 /// Signed volume of a linear tet.
 pub fn tet_volume(p: [DVec3; 4]) -> f64 {
     (p[1] - p[0]).cross(p[2] - p[0]).dot(p[3] - p[0]) / 6.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::distinct_sorted;
+
+    #[test]
+    fn distinct_ids_equal_sort_and_dedup() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for len in [0usize, 1, 2, 7, 100, 5000] {
+            let ids: Vec<u32> = (0..len)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    // Runs of equal ids, as cell blocks hold them, and a few distinct values.
+                    (state % 7) as u32 + u32::from(state % 5 == 0) * 1000
+                })
+                .collect();
+            let mut expected = ids.clone();
+            expected.sort_unstable();
+            expected.dedup();
+            assert_eq!(distinct_sorted(ids.into_iter()), expected);
+        }
+        assert_eq!(distinct_sorted([3, 3, 1, 1, 2, 3].into_iter()), vec![1, 2, 3]);
+    }
 }

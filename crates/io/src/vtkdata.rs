@@ -2,14 +2,14 @@
 //! and the XML `<DataArray>` element (ASCII or inline base64 binary).
 
 use crate::base64;
-use crate::num::{push_f64, push_int};
+use crate::num::{push_f64, push_int, Sink};
 
 /// Scalars per line in ASCII arrays: short enough to read, long enough to keep files compact.
 pub(crate) const ROW: usize = 10;
 
 /// A value of a VTK data array: text, little-endian (XML) and big-endian (legacy) bytes.
 pub(crate) trait Value: Copy {
-    fn push_text(self, out: &mut String);
+    fn push_text(self, out: &mut impl Sink);
     fn push_le(self, out: &mut Vec<u8>);
     fn push_be(self, out: &mut Vec<u8>);
 }
@@ -17,7 +17,7 @@ pub(crate) trait Value: Copy {
 macro_rules! value {
     ($t:ty, $text:ident) => {
         impl Value for $t {
-            fn push_text(self, out: &mut String) {
+            fn push_text(self, out: &mut impl Sink) {
                 $text(out, self);
             }
             fn push_le(self, out: &mut Vec<u8>) {
@@ -34,14 +34,14 @@ value!(i64, push_int);
 value!(i32, push_int);
 value!(u8, push_int);
 
-pub(crate) fn push_row<T: Value>(out: &mut String, row: &[T]) {
+pub(crate) fn push_row<T: Value>(out: &mut impl Sink, row: &[T]) {
     for (i, &x) in row.iter().enumerate() {
         if i > 0 {
-            out.push(' ');
+            out.put(" ");
         }
         x.push_text(out);
     }
-    out.push('\n');
+    out.put("\n");
 }
 
 /// How an ASCII array is broken into lines.

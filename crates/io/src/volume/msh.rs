@@ -57,12 +57,11 @@ struct Out {
     binary: bool,
     /// Whether the next ASCII value starts a line (and so needs no separating space).
     at_line_start: bool,
-    scratch: String,
 }
 
 impl Out {
     fn new(binary: bool, capacity: usize) -> Out {
-        Out { buf: Vec::with_capacity(capacity), binary, at_line_start: true, scratch: String::with_capacity(32) }
+        Out { buf: Vec::with_capacity(capacity), binary, at_line_start: true }
     }
 
     /// Text written as is in both encodings (keywords, counts of MSH 2.2, names).
@@ -71,13 +70,11 @@ impl Out {
         self.at_line_start = s.ends_with('\n');
     }
 
-    fn ascii_value(&mut self, write: impl FnOnce(&mut String)) {
+    fn ascii_value(&mut self, write: impl FnOnce(&mut Vec<u8>)) {
         if !self.at_line_start {
             self.buf.push(b' ');
         }
-        self.scratch.clear();
-        write(&mut self.scratch);
-        self.buf.extend_from_slice(self.scratch.as_bytes());
+        write(&mut self.buf);
         self.at_line_start = false;
     }
 

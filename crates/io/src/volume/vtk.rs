@@ -214,7 +214,6 @@ fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: boo
 struct Legacy {
     buf: Vec<u8>,
     binary: bool,
-    text: String,
 }
 
 impl Legacy {
@@ -231,10 +230,8 @@ impl Legacy {
             }
             self.buf.push(b'\n');
         } else {
-            let text = &mut self.text;
-            text.clear();
-            for_each_row(v, rows, |row| push_row(text, row));
-            self.buf.extend_from_slice(self.text.as_bytes());
+            let buf = &mut self.buf;
+            for_each_row(v, rows, |row| push_row(buf, row));
         }
     }
 }
@@ -255,7 +252,7 @@ pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> 
     let a = CellArrays::new(m);
     let n = m.nodes.len();
     let c = m.cell_count();
-    let mut out = Legacy { buf: Vec::with_capacity(512 + 64 * n + 64 * c), binary, text: String::new() };
+    let mut out = Legacy { buf: Vec::with_capacity(512 + 64 * n + 64 * c), binary };
     out.line("# vtk DataFile Version 3.0");
     out.line("aneumesh volume mesh, units mm");
     out.line(if binary { "BINARY" } else { "ASCII" });
