@@ -35,6 +35,7 @@ mod argv;
 pub mod budget;
 mod cases;
 pub mod cohort;
+mod encode;
 mod error;
 pub mod inputs;
 mod names;

@@ -4,12 +4,13 @@
 
 use crate::budget;
 use crate::cases::Case;
-use crate::error::writing;
+use crate::encode;
 use crate::report::{self, Report};
 use crate::request::{Format, ModelRequest, Options, Request};
 use crate::{Error, Result};
 use aneumesh_core::{FaceTag, Tolerances, TriMesh, VolumeMesh};
-use aneumesh_io::{OutputSet, Surface};
+use aneumesh_io::OutputSet;
+use rayon::prelude::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use sweep::Resolution;
@@ -390,26 +391,32 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     let t_volume = t0.elapsed();
 
     let mut out = OutputSet::new();
-    let mut region_files = Vec::new();
-    let mut surfaces = Vec::new();
-    for i in 0..model.regions().len() {
-        let (mesh, pool_ids) = model.region_mesh(i);
-        let region = model.regions()[i].region;
-        let name = case.names.file_name(region);
-        let gids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
-        let surface = Surface { name, mesh: &mesh, global_node_ids: &gids, face_name: &face_name };
-        region_files.push(add_surface(&mut out, &surface, &formats, o, o.volume.is_some())?);
-        surfaces.push(RegionSurface {
-            name: name.to_string(),
-            region: region.name().to_string(),
-            mesh,
-            global_node_ids: gids,
-        });
+    let surfaces: Vec<RegionSurface> = (0..model.regions().len())
+        .into_par_iter()
+        .map(|i| {
+            let (mesh, pool_ids) = model.region_mesh(i);
+            let region = model.regions()[i].region;
+            let global_node_ids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
+            let name = case.names.file_name(region).to_string();
+            RegionSurface { name, region: region.name().to_string(), mesh, global_node_ids }
+        })
+        .collect();
+    // Every file of every region and the volume formats are encoded at once, then added in
+    // the serial order: regions in turn, then the volume files.
+    let volume_run = o.volume.is_some();
+    let mut groups: Vec<Vec<encode::Job>> = surfaces
+        .iter()
+        .map(|s| encode::surface_jobs(&s.name, &s.mesh, &s.global_node_ids, &formats, o, volume_run))
+        .collect();
+    if let Some(vm) = &volume {
+        groups.push(encode::volume_jobs(vm, case.names, &formats, o));
     }
-    let volume_files = match &volume {
-        Some(vm) => add_volume(&mut out, vm, case, &formats, o)?,
-        None => Vec::new(),
-    };
+    let mut results = encode::run(groups).into_iter();
+    let mut region_files = Vec::new();
+    for _ in &surfaces {
+        region_files.push(encode::add(&mut out, results.next().unwrap_or_default())?);
+    }
+    let volume_files = encode::add(&mut out, results.next().unwrap_or_default())?;
     let t_encode = t0.elapsed();
     let mut report = report::layered(&report::Measured {
         case,
@@ -486,76 +493,17 @@ fn ignored_option_warnings(o: &Options, formats: &[Format], report: &Report) -> 
     w
 }
 
-/// Encodes the volume mesh in each volume format of `formats` into `out` and returns the file
-/// names. The mesher's output is checked before any writer runs, so a bug shows as an error
-/// naming the problem.
-fn add_volume(
-    out: &mut OutputSet,
-    vm: &VolumeMesh,
-    case: &Case,
-    formats: &[Format],
-    o: &Options,
-) -> Result<Vec<String>> {
-    let region_name = |id: u32| sweep::cases::region_name(case.names, id);
-    let names = aneumesh_io::volume::Names { region: &region_name, face: &face_name };
-    aneumesh_io::volume::validate(vm, &names).map_err(|e| Error::Geometry(format!("volume mesh: {e}")))?;
-    let mut files = Vec::new();
-    let mut seen = Vec::new();
-    for f in formats {
-        if seen.contains(f) {
-            continue;
-        }
-        seen.push(*f);
-        let (name, bytes) = match f {
-            Format::Msh => ("mesh.msh", aneumesh_io::volume::msh41(vm, &names, o.binary)),
-            Format::Msh22 => ("mesh_v22.msh", aneumesh_io::volume::msh22(vm, &names, o.binary)),
-            Format::Inp => ("mesh.inp", aneumesh_io::volume::inp(vm, &names, o.inp_hex_type).map(String::into_bytes)),
-            Format::Vtk => ("mesh.vtk", aneumesh_io::volume::vtk_volume(vm, o.binary)),
-            Format::Vtu => {
-                let vtu = aneumesh_io::volume::vtu(vm, o.binary).map_err(|e| writing("mesh.vtu")(&e))?;
-                out.add("mesh.vtu", vtu.into_bytes());
-                files.push("mesh.vtu".to_string());
-                let faces = aneumesh_io::volume::face_vtps(vm, o.binary).map_err(|e| writing("mesh_*.vtp")(&e))?;
-                for (id, text) in faces {
-                    let file = format!("mesh_{}.vtp", face_name(id));
-                    out.add(&file, text.into_bytes());
-                    files.push(file);
-                }
-                continue;
-            }
-            _ => continue,
-        };
-        out.add(name, bytes.map_err(|e| writing(name)(&e))?);
-        files.push(name.to_string());
-    }
-    Ok(files)
-}
-
-/// Encodes one region surface in each surface format of `formats` into `out` and returns the
-/// file names. In a volume run `vtk` is the legacy volume mesh, so it is skipped here.
+/// Encodes one region surface in each surface format of `formats` into `out` (the formats in
+/// parallel, see [`encode`]) and returns the file names. In a volume run `vtk` is the legacy
+/// volume mesh, so it is skipped here.
 pub(crate) fn add_surface(
     out: &mut OutputSet,
-    surface: &Surface,
+    (name, mesh, global_node_ids): (&str, &TriMesh, &[u32]),
     formats: &[Format],
     o: &Options,
     volume_run: bool,
 ) -> Result<Vec<String>> {
-    let mut files = Vec::new();
-    for f in formats {
-        let bytes = match f {
-            Format::Stl if o.stl_ascii => aneumesh_io::stl_ascii(surface, true).map(String::into_bytes),
-            Format::Stl => aneumesh_io::stl_binary(surface),
-            Format::Obj => aneumesh_io::obj(surface).map(String::into_bytes),
-            Format::Vtk if !volume_run => aneumesh_io::vtk_legacy(surface).map(String::into_bytes),
-            Format::Vtp => aneumesh_io::vtp(surface, o.vtp_binary).map(String::into_bytes),
-            _ => continue,
-        };
-        let file = format!("{}.{f}", surface.name);
-        let bytes = bytes.map_err(|e| writing(&file)(&e))?;
-        if !files.contains(&file) {
-            out.add(&file, bytes);
-            files.push(file);
-        }
-    }
-    Ok(files)
+    let jobs = encode::surface_jobs(name, mesh, global_node_ids, formats, o, volume_run);
+    let results = encode::run(vec![jobs]).into_iter().next().unwrap_or_default();
+    encode::add(out, results)
 }

@@ -39,7 +39,7 @@ use crate::request::Options;
 use crate::{Error, Result};
 use aneumesh_core::intersect::find_self_intersections;
 use aneumesh_core::{check_closed_oriented, FaceTag, Region, Tolerances, TriMesh};
-use aneumesh_io::{OutputSet, Surface};
+use aneumesh_io::OutputSet;
 use centerline::FrameMode;
 use csg::cleanup::triangle_quality;
 use csg::expr::{is_name_char, Expr};
@@ -1046,8 +1046,7 @@ fn encode(
     let mut surfaces = Vec::new();
     for (i, m) in c.meshes.iter().enumerate() {
         let r = regions[i].0;
-        let surface = Surface { name: r.name(), mesh: m, global_node_ids: &gids[i], face_name: &face_name };
-        let written = add_surface(&mut files, &surface, &formats, o, false)?;
+        let written = add_surface(&mut files, (r.name(), m, &gids[i]), &formats, o, false)?;
         region_reports.push(RegionReport {
             name: r.name().into(),
             region: r.name().into(),
