@@ -7,16 +7,34 @@
 const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 /// Appends the base64 encoding of `bytes` to `out`.
+///
+/// The text is built in blocks on the stack and appended a block at a time: pushing four
+/// `char`s per quantum into the `String` costs more than the encoding itself.
 pub(crate) fn encode_into(out: &mut String, bytes: &[u8]) {
+    const QUANTA: usize = 1024;
     out.reserve(bytes.len().div_ceil(3) * 4);
-    let sextet = |n: u32, shift: u32| ALPHABET[((n >> shift) & 0x3F) as usize] as char;
-    let mut chunks = bytes.chunks_exact(3);
+    let sextet = |n: u32, shift: u32| ALPHABET[((n >> shift) & 0x3F) as usize];
+    let mut block = [0u8; 4 * QUANTA];
+    let mut chunks = bytes.chunks_exact(3 * QUANTA);
+    let mut encode_block = |out: &mut String, input: &[u8]| {
+        let mut len = 0;
+        for c in input.chunks_exact(3) {
+            let n = (c[0] as u32) << 16 | (c[1] as u32) << 8 | c[2] as u32;
+            block[len..len + 4].copy_from_slice(&[sextet(n, 18), sextet(n, 12), sextet(n, 6), sextet(n, 0)]);
+            len += 4;
+        }
+        // The alphabet is ASCII, so the block is always valid UTF-8.
+        out.push_str(std::str::from_utf8(&block[..len]).unwrap_or_default());
+    };
     for c in &mut chunks {
-        let n = (c[0] as u32) << 16 | (c[1] as u32) << 8 | c[2] as u32;
-        out.extend([sextet(n, 18), sextet(n, 12), sextet(n, 6), sextet(n, 0)]);
+        encode_block(out, c);
     }
+    let rest = chunks.remainder();
+    let whole = rest.len() / 3 * 3;
+    encode_block(out, &rest[..whole]);
     // One or two bytes left: encode them zero-extended and pad to a full quantum.
-    match *chunks.remainder() {
+    let sextet = |n: u32, shift: u32| ALPHABET[((n >> shift) & 0x3F) as usize] as char;
+    match rest[whole..] {
         [a] => {
             let n = (a as u32) << 16;
             out.extend([sextet(n, 18), sextet(n, 12), '=', '=']);
@@ -149,6 +167,22 @@ mod tests {
             })
             .collect();
         assert_eq!(encode(&bytes).as_bytes(), ALPHABET);
+    }
+
+    #[test]
+    fn blocks_join_seamlessly() {
+        // Lengths about the 3072-byte block: the text must equal the quantum-by-quantum one.
+        for len in [3071usize, 3072, 3073, 3074, 6144, 6145, 10_000] {
+            let bytes: Vec<u8> = (0..len).map(|i| (i * 131 + 7) as u8).collect();
+            let text = encode(&bytes);
+            assert_eq!(text.len(), len.div_ceil(3) * 4);
+            let mut expected = String::new();
+            for c in bytes.chunks(3) {
+                expected.push_str(&encode(c));
+            }
+            assert_eq!(text, expected);
+            assert_eq!(decode(text.as_bytes()).unwrap(), bytes);
+        }
     }
 
     #[test]

@@ -227,9 +227,9 @@ pub(crate) fn push_f64(out: &mut impl Sink, x: f64) {
         return push_by_fmt(out, x);
     }
     let mut buf = zmij::Buffer::new();
-    match already_rust(buf.format_finite(x)) {
-        Some((text, k)) if !tie_possible(x, k) => out.put(text),
-        _ => push_laid_out(out, x),
+    match already_rust(x, buf.format_finite(x)) {
+        Some(text) => out.put(text),
+        None => push_laid_out(out, x),
     }
 }
 
@@ -251,27 +251,34 @@ fn push_laid_out(out: &mut impl Sink, x: f64) {
     }
 }
 
-/// `zmij`'s text when it is already Rust's answer, with the place `k` of its last digit
-/// (`x` = digits x 10^k): a plain `int.frac` where the exponent form cannot be shorter. That
+/// `zmij`'s text when it is already Rust's answer: a plain `int.frac` where the exponent form
+/// cannot be shorter and no tie can have been broken otherwise (see [`halfway_above`]). That
 /// is every number with a nonzero integer and fraction part, an integer not ending in a zero
-/// (without zmij's `.0`) and `0.ddd` or `0.0ddd`; the hot path for mesh coordinates.
-fn already_rust(text: &str) -> Option<(&str, i32)> {
+/// (without zmij's `.0`) and `0.ddd` or `0.0ddd`, unless its binary fraction is as short as
+/// 18 bits; the hot path for mesh coordinates, decided without a scan for the point.
+fn already_rust(x: f64, text: &str) -> Option<&str> {
     let bytes = text.as_bytes();
-    let unsigned = bytes.strip_prefix(b"-").unwrap_or(bytes);
-    let dot = unsigned.iter().position(|&c| c == b'.')?;
-    let (int, frac) = (&unsigned[..dot], &unsigned[dot + 1..]);
-    if frac.contains(&b'e') || frac.is_empty() {
+    let n = bytes.len();
+    // An exponent ("e-7", "e+308") is always among the last five characters.
+    if n < 3 || bytes[n.saturating_sub(5)..].iter().any(|&c| c == b'e' || c == b'E') {
         return None;
     }
-    if frac == b"0" {
+    // A tie between two shortest candidates needs x = odd * 2^p2 with p2 = k - 1, the last
+    // digit at 10^k (see `halfway_above`). The texts taken here have at most 18 fraction
+    // digits (`0.0` and 17 digits), so -18 <= k <= 0 and only -19 <= p2 <= -1 can tie.
+    if (-19..=-1).contains(&odd_and_power(x).1) {
+        return None;
+    }
+    let unsigned = bytes.strip_prefix(b"-").unwrap_or(bytes);
+    if bytes[n - 2..] == *b".0" {
         // An integer ending in a zero may be shorter as `de5`.
-        return (int.last() != Some(&b'0')).then(|| (&text[..text.len() - 2], 0));
+        return (bytes[n - 3] != b'0').then(|| &text[..n - 2]);
     }
     // `0.00d` is longer than `1e-3`; a trailing zero would not be shortest (never seen).
-    if (int == b"0" && frac.starts_with(b"00")) || frac.last() == Some(&b'0') {
+    if unsigned.starts_with(b"0.00") || bytes[n - 1] == b'0' {
         return None;
     }
-    Some((text, -(frac.len() as i32)))
+    Some(text)
 }
 
 /// Whether `x` can lie halfway between two numbers whose last digit is at 10^k (see
