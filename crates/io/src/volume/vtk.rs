@@ -210,6 +210,41 @@ fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: boo
     out
 }
 
+/// The cell arrays of the legacy file, as the `int`s written.
+struct LegacyCells {
+    /// Per cell its node count, then its nodes in VTK's order.
+    cells: Vec<i32>,
+    /// Where each cell's row of `cells` ends.
+    ends: Vec<i64>,
+    types: Vec<i32>,
+    region: Vec<i32>,
+}
+
+impl LegacyCells {
+    /// Requires [`check_structure`]: every id and count fits `i32`.
+    fn new(m: &VolumeMesh) -> LegacyCells {
+        let c = m.cell_count();
+        let conn: usize = m.cells.iter().map(|b| b.conn.len()).sum();
+        let mut a = LegacyCells {
+            cells: Vec::with_capacity(c + conn),
+            ends: Vec::with_capacity(c),
+            types: Vec::with_capacity(c),
+            region: Vec::with_capacity(c),
+        };
+        for b in &m.cells {
+            let perm = vtk_order(b.kind);
+            for (cell, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
+                a.cells.push(perm.len() as i32);
+                a.cells.extend(perm.iter().map(|&p| cell[p] as i32));
+                a.ends.push(a.cells.len() as i64);
+                a.types.push(i32::from(vtk_type(b.kind)));
+                a.region.push(id as i32);
+            }
+        }
+        a
+    }
+}
+
 /// Legacy VTK bytes: text keywords, then values as text rows or big-endian binary.
 struct Legacy {
     buf: Vec<u8>,
@@ -249,7 +284,6 @@ impl Legacy {
 /// What the structural checks of [`super::validate`] find.
 pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> {
     check_structure(m)?;
-    let a = CellArrays::new(m);
     let n = m.nodes.len();
     let c = m.cell_count();
     let mut out = Legacy { buf: Vec::with_capacity(512 + 64 * n + 64 * c), binary };
@@ -259,23 +293,17 @@ pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> 
     out.line("DATASET UNSTRUCTURED_GRID");
 
     out.line(&format!("POINTS {n} double"));
-    out.values(&a.points, Rows::Every(3));
+    let points: Vec<f64> = m.nodes.iter().flat_map(|p| p.to_array()).collect();
+    out.values(&points, Rows::Every(3));
 
-    // The size counts every integer of the section: per cell its node count and its nodes.
-    let mut cells: Vec<i32> = Vec::with_capacity(c + a.connectivity.len());
-    let mut ends: Vec<i64> = Vec::with_capacity(c);
-    let mut start = 0;
-    for &end in &a.offsets {
-        cells.push((end - start) as i32);
-        cells.extend(a.connectivity[start as usize..end as usize].iter().map(|&v| v as i32));
-        ends.push(cells.len() as i64);
-        start = end;
-    }
-    out.line(&format!("CELLS {c} {}", cells.len()));
-    out.values(&cells, Rows::Ends(&ends));
+    // The size counts every integer of the section: per cell its node count and its nodes
+    // (VTK's order), built straight from the blocks: the XML arrays' `i64` copies of the
+    // connectivity would only be converted again (and cost more to allocate than to fill).
+    let a = LegacyCells::new(m);
+    out.line(&format!("CELLS {c} {}", a.cells.len()));
+    out.values(&a.cells, Rows::Ends(&a.ends));
     out.line(&format!("CELL_TYPES {c}"));
-    let types: Vec<i32> = a.types.iter().map(|&t| t as i32).collect();
-    out.values(&types, Rows::Every(ROW));
+    out.values(&a.types, Rows::Every(ROW));
 
     out.line(&format!("CELL_DATA {c}"));
     out.line("SCALARS ModelRegionID int 1");
@@ -285,11 +313,11 @@ pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> 
     // the second cell array goes into a FIELD, which it always reads.
     out.line("FIELD FieldData 1");
     out.line(&format!("GlobalElementID 1 {c} int"));
-    out.values(&a.global_element_id, Rows::Every(ROW));
+    out.values(&(1..=c as i32).collect::<Vec<i32>>(), Rows::Every(ROW));
 
     out.line(&format!("POINT_DATA {n}"));
     out.line("SCALARS GlobalNodeID int 1");
     out.line("LOOKUP_TABLE default");
-    out.values(&a.global_node_id, Rows::Every(ROW));
+    out.values(&(1..=n as i32).collect::<Vec<i32>>(), Rows::Every(ROW));
     Ok(out.buf)
 }
