@@ -445,7 +445,7 @@ mod tests {
             2.0 / 3.0,
             1e23,
             9.007_199_254_740_992e15,
-            123456.789012345678,
+            123_456.789_012_345_67,
         ];
         // Subnormals, the smallest normals and their neighbours.
         for b in (1..2000u64).chain((1u64 << 52) - 1000..(1u64 << 52) + 1000) {
