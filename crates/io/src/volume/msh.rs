@@ -174,17 +174,21 @@ struct Group {
 /// its files, each with its element count.
 fn groups(m: &VolumeMesh) -> Vec<(Group, usize)> {
     let mut counts: BTreeMap<Group, usize> = BTreeMap::new();
-    for b in &m.faces {
-        for &id in &b.face_id {
-            let g = Group { dim: 2, tag: id, ty: face_type(b.kind) };
-            *counts.entry(g).or_default() += 1;
+    // Ids come in long runs (a block's cells of one region), so each run is counted first and
+    // added to the map once, instead of one map update per element.
+    let mut count_runs = |dim: i32, ty: i32, ids: &[u32]| {
+        let mut rest = ids;
+        while let Some(&id) = rest.first() {
+            let run = rest.iter().take_while(|&&x| x == id).count();
+            *counts.entry(Group { dim, tag: id, ty }).or_default() += run;
+            rest = &rest[run..];
         }
+    };
+    for b in &m.faces {
+        count_runs(2, face_type(b.kind), &b.face_id);
     }
     for b in &m.cells {
-        for &id in &b.region {
-            let g = Group { dim: 3, tag: id, ty: cell_type(b.kind) };
-            *counts.entry(g).or_default() += 1;
-        }
+        count_runs(3, cell_type(b.kind), &b.region);
     }
     counts.into_iter().collect()
 }
