@@ -1,6 +1,6 @@
 //! Bench harness for the text writers (`cargo bench -p aneumesh-io --bench write`): builds the
 //! AneuPy default case's region surfaces and its default tet4 volume mesh once, then times
-//! every text writer on one thread and prints bytes, the median CPU time of the thread and MB/s
+//! every text writer on one thread and prints bytes, the least CPU time of the thread over the repetitions and MB/s
 //! (10^6 bytes per CPU second: per core, whatever else the machine runs). A plain harness (no criterion) keeps the build light on 2 cores; the whole
 //! CLI run is timed by `scripts/bench-write.py`.
 //!
@@ -49,19 +49,20 @@ fn cpu_seconds(wall: &Instant) -> f64 {
     wall.elapsed().as_secs_f64()
 }
 
-/// Median CPU seconds of `reps` runs of `f`, and the bytes one run produces.
+/// The least CPU seconds of `reps` runs of `f` (the run least disturbed by other work on a
+/// shared machine, whose other threads slow this one through shared caches and cores), and the
+/// bytes one run produces.
 fn time(reps: usize, mut f: impl FnMut() -> usize) -> (usize, f64) {
     let mut bytes = 0;
     let origin = Instant::now();
-    let mut times: Vec<f64> = (0..reps.max(1))
+    let times: Vec<f64> = (0..reps.max(1))
         .map(|_| {
             let t = cpu_seconds(&origin);
             bytes = f();
             cpu_seconds(&origin) - t
         })
         .collect();
-    times.sort_by(f64::total_cmp);
-    (bytes, times[times.len() / 2])
+    (bytes, times.into_iter().fold(f64::INFINITY, f64::min))
 }
 
 /// Times writer `name` unless `ANEUMESH_BENCH_ONLY` names others (to profile one writer).
@@ -83,7 +84,7 @@ fn main() {
         .collect();
     let tris: usize = regions.iter().map(|r| r.1.triangles.len()).sum();
     println!(
-        "default case, edge {edge} mm: {} surfaces, {tris} triangles; volume {} nodes, {} cells; median of {reps}",
+        "default case, edge {edge} mm: {} surfaces, {tris} triangles; volume {} nodes, {} cells; best of {reps}",
         surfaces.len(),
         vm.nodes.len(),
         vm.cell_count()

@@ -71,8 +71,9 @@ pub fn stl_binary(s: &Surface) -> Result<Vec<u8>, SurfaceError> {
 /// What [`Surface::validate`] finds.
 pub fn stl_ascii(s: &Surface, per_face_solids: bool) -> Result<String, SurfaceError> {
     s.validate()?;
-    // About 230 bytes per facet with typical coordinates; a guess only to limit reallocation.
-    let mut out = String::with_capacity(64 + 230 * s.mesh.triangles.len());
+    // About 285 bytes per facet with millimetre coordinates of full precision; a guess only,
+    // on the high side so that the text is not copied to a larger buffer half-way.
+    let mut out = String::with_capacity(64 + 300 * s.mesh.triangles.len());
     if per_face_solids {
         for (_, face, tris) in triangles_by_face(s) {
             push_solid(&mut out, s, &face, tris.into_iter());
