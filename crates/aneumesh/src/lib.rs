@@ -36,6 +36,7 @@ mod argv;
 pub mod budget;
 mod cases;
 pub mod cohort;
+mod encode;
 mod error;
 pub mod inputs;
 mod names;

@@ -53,10 +53,10 @@ pub(crate) fn written(spec: Option<&str>, vm: &VolumeMesh, names: RegionSet) -> 
     Ok(Some((vm.restrict(&keep).0, keep)))
 }
 
-/// The mesh-complete folders of the written mesh `vm` into `out`, and their paths: the fluid
-/// domain (the lumen) and the solid one (every other region), each only if `vm` has it. A
-/// domain of several cell kinds is bad input: the message names the domain and the kinds.
-pub(crate) fn mesh_complete(out: &mut aneumesh_io::OutputSet, vm: &VolumeMesh, binary: bool) -> Result<Vec<String>> {
+/// The mesh-complete folders' files of the written mesh `vm`, by path: the fluid domain (the
+/// lumen) and the solid one (every other region), each only if `vm` has it. A domain of
+/// several cell kinds is bad input: the message names the domain and the kinds.
+pub(crate) fn mesh_complete(vm: &VolumeMesh, binary: bool) -> Result<crate::encode::Files> {
     use aneumesh_io::volume::mesh_complete::{domain_files, MeshCompleteError};
     let lumen = Region::Lumen.id();
     let ids = vm.region_ids();
@@ -68,10 +68,7 @@ pub(crate) fn mesh_complete(out: &mut aneumesh_io::OutputSet, vm: &VolumeMesh, b
             MeshCompleteError::Volume(_) => Error::Geometry(format!("writing mesh/{domain}: {e}")),
             _ => Error::Input(format!("formats = mesh-complete: {e}")),
         })?;
-        for (name, bytes) in written {
-            out.add(&name, bytes);
-            files.push(name);
-        }
+        files.extend(written);
     }
     Ok(files)
 }

@@ -379,7 +379,7 @@ fn faces_file(f: &Faces, binary: bool) -> Vec<u8> {
             if i > 0 {
                 out.push(' ');
             }
-            push_int(&mut out, v);
+            push_int(&mut out, *v);
         }
         out.push_str(")\n");
     }
