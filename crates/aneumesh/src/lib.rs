@@ -33,6 +33,7 @@
 
 mod argv;
 pub mod budget;
+mod cad;
 mod cases;
 pub mod cohort;
 mod error;

@@ -169,7 +169,14 @@ pub fn build_here(req: &Request) -> Result<Build> {
         ModelRequest::SimVascular(v) => crate::simvascular::case(v, o)?,
         ModelRequest::Sections(s) => match crate::sections::parse(s, o.interp)? {
             crate::sections::Sections::Loft(case) => *case,
-            crate::sections::Sections::Solids(input) => return crate::solids::build(&input, o, &tol, t0),
+            crate::sections::Sections::Solids(input) => {
+                if let Some(f) = o.formats().into_iter().find(|f| matches!(f, Format::Step | Format::Iges)) {
+                    return Err(Error::Input(format!(
+                        "formats = {f}: sections with solids are combined by mesh booleans, and their trimmed B-reps are not exported; CAD files (step, iges) are written for lofted models (idealized, patient, vmtk, simvascular, and sections without solids)"
+                    )));
+                }
+                return crate::solids::build(&input, o, &tol, t0);
+            }
         },
     };
     let case = apply_extensions(case, o)?;
@@ -390,7 +397,7 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     let t_volume = t0.elapsed();
 
     let mut out = OutputSet::new();
-    let mut region_files = Vec::new();
+    let mut region_files: Vec<Vec<String>> = Vec::new();
     let mut surfaces = Vec::new();
     for i in 0..model.regions().len() {
         let (mesh, pool_ids) = model.region_mesh(i);
@@ -410,6 +417,11 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         Some(vm) => add_volume(&mut out, vm, case, &formats, o)?,
         None => Vec::new(),
     };
+    let cad =
+        if crate::cad::wanted(&formats) { crate::cad::add(&mut out, case, &model, &formats)? } else { Vec::new() };
+    for (files, c) in region_files.iter_mut().zip(&cad) {
+        files.extend(c.files.iter().cloned());
+    }
     let t_encode = t0.elapsed();
     let mut report = report::layered(&report::Measured {
         case,
@@ -422,6 +434,10 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         times: [t_loft, t_sample, t_volume, t_encode],
     })?;
     report.warnings.extend(warnings);
+    for (r, c) in report.regions.iter_mut().zip(&cad) {
+        r.cad_kind = Some(c.kind.to_string());
+        r.cad_max_deviation_mm = Some(c.max_deviation_mm);
+    }
     if o.preview {
         let title = o.preview_title.clone().unwrap_or_default();
         let png = crate::preview::render(&title, &report, &surfaces, crate::preview::DEFAULT_SIZE);

@@ -113,6 +113,12 @@ pub struct RegionReport {
     pub caps: Option<Vec<Value>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rim_splits_removed: Option<usize>,
+    // CAD files (step, iges) of lofted models only: `exact` or `interpolated`, and the largest
+    // distance measured between the files' surfaces and the exact loft.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cad_kind: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cad_max_deviation_mm: Option<f64>,
 }
 
 /// One face tag of a region.
@@ -392,6 +398,8 @@ pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
                 rewritten_for_conformity: None,
                 caps: None,
                 rim_splits_removed: None,
+                cad_kind: None,
+                cad_max_deviation_mm: None,
             }
         })
         .collect();

@@ -1065,6 +1065,8 @@ fn encode(
             rewritten_for_conformity: Some(c.chosen[i].1),
             caps: Some(c.caps[i].iter().map(CapPatch::json).collect()),
             rim_splits_removed: Some(c.removed[i]),
+            cad_kind: None,
+            cad_max_deviation_mm: None,
         });
         surfaces.push(RegionSurface {
             name: r.name().into(),

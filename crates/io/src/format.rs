@@ -4,7 +4,7 @@ use aneumesh_core::Named;
 use std::fmt;
 
 /// An output format: surfaces (stl, obj, vtk, vtp) and, with a volume mesh, the volume formats
-/// (msh, msh22, vtu, inp; vtk is then the legacy volume mesh).
+/// (msh, msh22, vtu, inp; vtk is then the legacy volume mesh); CAD solids of a loft (step, iges).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Format {
@@ -16,6 +16,10 @@ pub enum Format {
     Msh22,
     Vtu,
     Inp,
+    /// STEP AP214 B-rep solids of a lofted model (`aneumesh-cad`).
+    Step,
+    /// IGES 5.3 B-rep solids of a lofted model.
+    Iges,
 }
 
 impl Named for Format {
@@ -29,6 +33,8 @@ impl Named for Format {
         ("msh22", Format::Msh22),
         ("vtu", Format::Vtu),
         ("inp", Format::Inp),
+        ("step", Format::Step),
+        ("iges", Format::Iges),
     ];
 }
 
