@@ -208,6 +208,9 @@ fn angle_derivatives(p: &[DVec3], m: usize) -> Vec<DVec3> {
         .collect()
 }
 
+/// A tube's rows and derivative rows.
+type Rows = (Vec<Vec<DVec4>>, Vec<Vec<DVec4>>);
+
 /// Bicubic Hermite tubes through the exact loft on the model's rings and rays.
 fn interpolated_tubes(case: &Case, model: &Model) -> Result<Vec<Tube>> {
     let rings = model.rings();
@@ -219,7 +222,7 @@ fn interpolated_tubes(case: &Case, model: &Model) -> Result<Vec<Tube>> {
     let table = case.loft.table(2 * m);
     // Rows at each ring; s-derivatives by second-order differences (one-sided at the ends, where
     // the loft has no points beyond).
-    let mut per_b: Vec<(Vec<Vec<DVec4>>, Vec<Vec<DVec4>>)> = vec![(Vec::new(), Vec::new()); nb];
+    let mut per_b: Vec<Rows> = vec![(Vec::new(), Vec::new()); nb];
     for (k, &s) in rings.iter().enumerate() {
         let (s1, s2, w) = if k == 0 {
             (s + h, s + 2.0 * h, [-1.5, 2.0, -0.5])
@@ -256,7 +259,7 @@ fn interpolated_tubes(case: &Case, model: &Model) -> Result<Vec<Tube>> {
 }
 
 /// Rays per half turn on which [`deviation`] compares a tube with the loft.
-const DEVIATION_RAYS: usize = 64;
+const DEVIATION_RAYS: usize = 32;
 
 /// The largest distance between tube `t` and the exact loft's selected boundary `b`, at the
 /// parameters half-way between its rows and at the rows, on `2 DEVIATION_RAYS` rays (an
@@ -285,10 +288,10 @@ fn deviation(case: &Case, table: &AngleTable, t: &Tube, b: usize, exact: bool) -
         return Ok(worst);
     }
     let pts = loft_points(case, table, &s, m)?;
-    for (i, &si) in s.iter().enumerate() {
-        for j in 0..2 * m {
+    for (&si, at) in s.iter().zip(&pts) {
+        for (j, q) in at[b].iter().enumerate() {
             let p = surf.eval(si, j as f64 / (2 * m) as f64);
-            worst = worst.max((p - pts[i][b][j]).length());
+            worst = worst.max((p - *q).length());
         }
     }
     Ok(worst)

@@ -27,11 +27,7 @@ pub struct Surface {
 /// The knot span k with `knots[k] <= t < knots[k + 1]`, `p <= k < n` (n control points), the
 /// last non-empty one at the right end (Piegl and Tiller, A2.1).
 fn span(knots: &[f64], p: usize, n: usize, t: f64) -> usize {
-    let mut k = p;
-    while k + 1 < n && knots[k + 1] <= t {
-        k += 1;
-    }
-    k
+    knots[..n].partition_point(|&x| x <= t).saturating_sub(1).clamp(p, n - 1)
 }
 
 /// De Boor's algorithm on homogeneous points: the homogeneous point at t of the curve whose
@@ -40,7 +36,16 @@ fn de_boor(knots: &[f64], p: usize, pts: &[DVec4], t: f64) -> DVec4 {
     let n = pts.len();
     let t = t.clamp(knots[p], knots[n]);
     let k = span(knots, p, n, t);
-    let mut d: Vec<DVec4> = pts[k - p..=k].to_vec();
+    // Degrees up to 7 without a heap allocation (the tubes use 1 to 3).
+    let mut inline = [DVec4::ZERO; 8];
+    let mut heap = Vec::new();
+    let d: &mut [DVec4] = if p < 8 {
+        &mut inline[..=p]
+    } else {
+        heap.resize(p + 1, DVec4::ZERO);
+        &mut heap
+    };
+    d.copy_from_slice(&pts[k - p..=k]);
     for r in 1..=p {
         for j in (r..=p).rev() {
             let i = k - p + j;
@@ -78,10 +83,14 @@ impl Surface {
         let p = self.degree_u;
         let u = u.clamp(self.knots_u[p], self.knots_u[self.nu]);
         let k = span(&self.knots_u, p, self.nu, u);
-        let column: Vec<DVec4> = (k - p..=k)
-            .map(|i| de_boor(&self.knots_v, self.degree_v, &self.control[i * self.nv..(i + 1) * self.nv], v))
-            .collect();
-        let h = de_boor(&self.knots_u[k - p..=k + p + 1], p, &column, u);
+        let mut column = [DVec4::ZERO; 8];
+        if p >= 8 {
+            return DVec3::NAN;
+        }
+        for (c, i) in column.iter_mut().zip(k - p..=k) {
+            *c = de_boor(&self.knots_v, self.degree_v, &self.control[i * self.nv..(i + 1) * self.nv], v);
+        }
+        let h = de_boor(&self.knots_u[k - p..=k + p + 1], p, &column[..=p], u);
         h.truncate() / h.w
     }
 

@@ -59,7 +59,7 @@ impl Tube {
                 "a tube needs at least 2 knots and one row, derivative row and plane per knot ({n} knots)"
             ));
         }
-        if self.u.windows(2).any(|w| !(w[0] < w[1])) || self.u.iter().any(|x| !x.is_finite()) {
+        if self.u.windows(2).any(|w| w[0] >= w[1]) || self.u.iter().any(|x| !x.is_finite()) {
             return bad("the tube's u knots must be finite and strictly increasing".into());
         }
         let nv = self.rows[0].len();
@@ -74,7 +74,7 @@ impl Tube {
             if row.len() != nv || drow.len() != nv {
                 return bad("every row of a tube needs the same number of control points".into());
             }
-            if row.iter().chain(drow).any(|p| !p.is_finite()) || row.iter().any(|p| !(p.w > 0.0)) {
+            if row.iter().chain(drow).any(|p| !p.is_finite()) || row.iter().any(|p| p.w <= 0.0) {
                 return bad("a tube's control points must be finite with positive weights".into());
             }
             if row[0] != row[nv - 1] {
@@ -260,29 +260,5 @@ mod tests {
             assert!((c.eval(j as f64 / m as f64) - *pj).length() < 1e-12);
         }
         assert!((c.eval(1.0) - p[0]).length() < 1e-12);
-    }
-}
-
-#[cfg(test)]
-mod dump {
-    #[test]
-    fn dump_cylinder() {
-        let arcs: usize = std::env::var("H5_ARCS").map_or(4, |v| v.parse().unwrap());
-        let rings: usize = std::env::var("H5_RINGS").map_or(3, |v| v.parse().unwrap());
-        let t = super::tests_cyl_with(arcs, rings);
-        let mut inner = t.clone();
-        for r in inner.rows.iter_mut() {
-            for p in r.iter_mut() {
-                p.x *= 0.5;
-                p.y *= 0.5;
-            }
-        }
-        let a = crate::brep::layer_solid("lumen", &inner, None, 0, 2);
-        let b = crate::brep::layer_solid("wall", &t, Some(&inner), 0, 2);
-        a.check_closed().unwrap();
-        b.check_closed().unwrap();
-        std::fs::write("/tmp/h5_lumen.step", crate::step::write("lumen", &[a.clone()])).unwrap();
-        std::fs::write("/tmp/h5_lumen.igs", crate::iges::write("lumen", &[a.clone()])).unwrap();
-        std::fs::write("/tmp/h5_model.step", crate::step::write("model", &[a, b])).unwrap();
     }
 }

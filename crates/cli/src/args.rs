@@ -298,7 +298,8 @@ pub struct Common {
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out")]
     pub out: PathBuf,
-    /// Formats to write, comma separated. Surfaces: stl, obj, vtk, vtp (default: all four).
+    /// Formats to write, comma separated. Surfaces: stl, obj, vtk, vtp (default: all four);
+    /// CAD solids of a loft: step (one per region and model.step), iges.
     /// With --volume: msh (Gmsh 4.1), msh22 (Gmsh 2.2), vtu (mesh.vtu plus one mesh_<face>.vtp
     /// per tagged face), inp (Abaqus), vtk (legacy volume), and stl, obj, vtp for the region
     /// surfaces too (default: msh,vtu).
