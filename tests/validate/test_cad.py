@@ -58,7 +58,7 @@ def panels(lo, hi, n):
 
 def outward(gmsh, vol, point, normal, size):
     """+1 if `normal` at `point` of a face of volume `vol` points out of it, else -1."""
-    probe = point + normal * 1e-4 * size
+    probe = point + normal * 1e-6 * size
     inside = gmsh.model.isInside(3, vol, list(probe))
     return -1.0 if inside > 0 else 1.0
 
@@ -90,15 +90,18 @@ def quadrature_volume(gmsh, vol):
             n *= outward(gmsh, vol, anchor - (anchor - np.array(gmsh.model.getValue(2, face, [(u0 + u1) / 2, (v0 + v1) / 2]))) * 0.5, n, size)
             total += float(anchor @ n) * area / 3.0
             continue
-        u, wu = panels(u0, u1, 160)
+        u, wu = panels(u0, u1, max(160, int(np.ceil((u1 - u0) / 0.25))))
         v, wv = panels(v0, v1, 48)
         U, V = np.meshgrid(u, v, indexing="ij")
         par = list(np.stack([U.ravel(), V.ravel()], 1).ravel())
         p = np.array(gmsh.model.getValue(2, face, par)).reshape(-1, 3)
         d = np.array(gmsh.model.getDerivative(2, face, par)).reshape(-1, 6)
         cr = np.cross(d[:, :3], d[:, 3:])
-        k = len(p) // 2
-        sign = outward(gmsh, vol, p[k], cr[k] / np.linalg.norm(cr[k]), size)
+        # The outward side by a majority of probes spread over the face (a thin layer's probe
+        # can cross its other side where the layer is thinner than the probe step).
+        votes = [outward(gmsh, vol, p[k], cr[k] / np.linalg.norm(cr[k]), size)
+                 for k in np.linspace(0, len(p) - 1, 9).astype(int)[1:-1]]
+        sign = 1.0 if sum(votes) > 0 else -1.0
         total += sign * float(((p * cr).sum(1) * np.outer(wu, wv).ravel()).sum()) / 3.0
     return total
 

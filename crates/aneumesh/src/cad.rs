@@ -49,14 +49,22 @@ pub fn wanted(formats: &[Format]) -> bool {
 /// `formats` asks) to `out`; returns one entry per model region, in model order.
 pub fn add(out: &mut OutputSet, case: &Case, model: &Model, formats: &[Format]) -> Result<Vec<CadRegion>> {
     let (tubes, exact, deviation) = tubes(case, model)?;
+    // Every face is split where any layer starts or ends, so a region's side is made of the very
+    // faces of its neighbours (the wall over a thrombus: lumen wall, thrombus surface, lumen wall).
+    let mut splits: Vec<usize> =
+        (1..tubes.len()).flat_map(|b| runs(&tubes[b], Some(&tubes[b - 1]))).flat_map(|(a, b)| [a, b]).collect();
+    splits.sort_unstable();
+    splits.dedup();
     let mut all = Vec::new();
     let mut regions = Vec::new();
     for r in model.regions() {
         let ri = model.stack().regions().iter().position(|&x| x == r.region).unwrap_or(0);
         let name = case.names.file_name(r.region).to_string();
         let inner = (ri > 0).then(|| &tubes[ri - 1]);
-        let solids: Vec<Solid> =
-            runs(&tubes[ri], inner).into_iter().map(|(a, b)| layer_solid(&name, &tubes[ri], inner, a, b)).collect();
+        let solids: Vec<Solid> = runs(&tubes[ri], inner)
+            .into_iter()
+            .map(|(a, b)| layer_solid(&name, &tubes[ri], inner, a, b, &splits))
+            .collect();
         for s in &solids {
             s.check_closed().map_err(|e| Error::Geometry(format!("CAD solid: {e}")))?;
         }

@@ -101,49 +101,46 @@ impl Solid {
 }
 
 /// The solid between tube `inner` (none for the lumen) and tube `outer`, over the knots `a` to
-/// `b`. Where the two tubes' rows coincide at an end (a layer that starts or ends there with
-/// zero thickness all round) the faces meet in that ring and the end has no cap; otherwise the
-/// end is a planar face in the section plane (a disk for the lumen, an annulus for a layer).
+/// `b`, each tube's side split into one face per interval between consecutive knots of `splits`
+/// (indices strictly between a and b, increasing), so that neighbouring solids split at the same
+/// knots have bit-identical faces where they touch. Where the two tubes' rows coincide at an end
+/// (a layer that starts or ends there with zero thickness all round) the faces meet in that ring
+/// and the end has no cap; otherwise the end is a planar face in the section plane (a disk for
+/// the lumen, an annulus for a layer).
 ///
 /// The tubes' natural normal `S_u x S_v` points inwards (u along the vessel, v counter-clockwise
-/// about it), so the outer face is reversed and the inner one is not.
-pub fn layer_solid(name: &str, outer: &Tube, inner: Option<&Tube>, a: usize, b: usize) -> Solid {
+/// about it), so the outer faces are reversed and the inner ones are not.
+pub fn layer_solid(name: &str, outer: &Tube, inner: Option<&Tube>, a: usize, b: usize, splits: &[usize]) -> Solid {
     let mut s = Solid { name: name.to_string(), vertices: Vec::new(), edges: Vec::new(), faces: Vec::new() };
-    let o = outer.surface(a, b);
-    let (oa, ob, os) = tube_edges(&mut s, &o);
-    let inner_edges = inner.map(|t| {
-        let i = t.surface(a, b);
-        let pinched = [t.rows[a] == outer.rows[a], t.rows[b] == outer.rows[b]];
-        let (ia, ib, is) = tube_edges_sharing(&mut s, &i, [pinched[0].then_some(oa), pinched[1].then_some(ob)]);
-        (i, ia, ib, is, pinched)
-    });
-    let (ua, ub) = (outer.u[a], outer.u[b]);
-    let (v0, v1) = o.domain().1;
-    // The outer face, reversed: its loop runs clockwise in (u, v), so the seam's forward use is
-    // the one at v1.
-    tube_pcurves(&mut s, [oa, ob, os], (ua, ub), (v0, v1), false);
-    s.faces.push(Face {
-        geometry: FaceGeometry::Nurbs(o),
-        same_sense: false,
-        loops: vec![vec![(oa, true), (os, true), (ob, false), (os, false)]],
-    });
-    let mut cap_a = vec![vec![(oa, false)]];
-    let mut cap_b = vec![vec![(ob, true)]];
-    let mut rings_a = vec![oa];
-    let mut rings_b = vec![ob];
+    let mut knots = vec![a];
+    knots.extend(splits.iter().copied().filter(|&k| a < k && k < b));
+    knots.push(b);
+    let o_rings = tube_faces(&mut s, outer, &knots, &[], false);
     let mut pinched = [false, false];
-    if let Some((i, ia, ib, is, p)) = inner_edges {
-        tube_pcurves(&mut s, [ia, ib, is], (ua, ub), i.domain().1, true);
-        s.faces.push(Face {
-            geometry: FaceGeometry::Nurbs(i),
-            same_sense: true,
-            loops: vec![vec![(is, true), (ib, true), (is, false), (ia, false)]],
-        });
-        cap_a.push(vec![(ia, true)]);
-        cap_b.push(vec![(ib, false)]);
-        rings_a.push(ia);
-        rings_b.push(ib);
-        pinched = p;
+    let mut i_rings = Vec::new();
+    if let Some(t) = inner {
+        pinched = [t.rows[a] == outer.rows[a], t.rows[b] == outer.rows[b]];
+        let shared: Vec<Option<usize>> = knots
+            .iter()
+            .enumerate()
+            .map(|(n, _)| match n {
+                0 if pinched[0] => Some(o_rings[0]),
+                n if n + 1 == knots.len() && pinched[1] => Some(o_rings[n]),
+                _ => None,
+            })
+            .collect();
+        i_rings = tube_faces(&mut s, t, &knots, &shared, true);
+    }
+    let last = knots.len() - 1;
+    let mut cap_a = vec![vec![(o_rings[0], false)]];
+    let mut cap_b = vec![vec![(o_rings[last], true)]];
+    let mut rings_a = vec![o_rings[0]];
+    let mut rings_b = vec![o_rings[last]];
+    if inner.is_some() {
+        cap_a.push(vec![(i_rings[0], true)]);
+        cap_b.push(vec![(i_rings[last], false)]);
+        rings_a.push(i_rings[0]);
+        rings_b.push(i_rings[last]);
     }
     let pa = outer.planes[a];
     if !pinched[0] {
@@ -154,6 +151,42 @@ pub fn layer_solid(name: &str, outer: &Tube, inner: Option<&Tube>, a: usize, b: 
         cap(&mut s, outer.planes[b], &rings_b, cap_b);
     }
     s
+}
+
+/// Adds the faces of `tube` between consecutive `knots`, with a ring edge at every knot (reusing
+/// `shared[n]` where given, with its vertex) and a seam per face; returns the ring edges. A face
+/// that keeps the surface's orientation (`natural`, the inner side of a layer) has its loop
+/// counter-clockwise in (u, v); a reversed one (the outer side) clockwise.
+fn tube_faces(s: &mut Solid, tube: &Tube, knots: &[usize], shared: &[Option<usize>], natural: bool) -> Vec<usize> {
+    let rings: Vec<usize> = knots
+        .iter()
+        .enumerate()
+        .map(|(n, &k)| {
+            if let Some(e) = shared.get(n).copied().flatten() {
+                return e;
+            }
+            let curve = tube.ring(k);
+            s.vertices.push(curve.eval(curve.domain().0));
+            let v = s.vertices.len() - 1;
+            s.edges.push(Edge { curve, start: v, end: v, pcurves: Vec::new() });
+            s.edges.len() - 1
+        })
+        .collect();
+    for n in 0..knots.len() - 1 {
+        let surf = tube.surface(knots[n], knots[n + 1]);
+        let (ea, eb) = (rings[n], rings[n + 1]);
+        let (va, vb) = (s.edges[ea].start, s.edges[eb].start);
+        s.edges.push(Edge { curve: surf.seam(), start: va, end: vb, pcurves: Vec::new() });
+        let seam = s.edges.len() - 1;
+        tube_pcurves(s, [ea, eb, seam], (tube.u[knots[n]], tube.u[knots[n + 1]]), surf.domain().1, natural);
+        let loops = if natural {
+            vec![vec![(seam, true), (eb, true), (seam, false), (ea, false)]]
+        } else {
+            vec![vec![(ea, true), (seam, true), (eb, false), (seam, false)]]
+        };
+        s.faces.push(Face { geometry: FaceGeometry::Nurbs(surf), same_sense: natural, loops });
+    }
+    rings
 }
 
 /// The parameter-plane curves of a tube face's rings (lines u = const) and seam (lines v = v0
@@ -177,29 +210,4 @@ fn cap(s: &mut Solid, plane: Plane, rings: &[usize], loops: Vec<Vec<(usize, bool
         s.edges[e].pcurves.push((f, pc));
     }
     s.faces.push(Face { geometry: FaceGeometry::Plane(plane), same_sense: true, loops });
-}
-
-/// The two end rings and the seam of a tube face, with their vertices: (ring at a, ring at b,
-/// seam).
-fn tube_edges(s: &mut Solid, surf: &Surface) -> (usize, usize, usize) {
-    tube_edges_sharing(s, surf, [None, None])
-}
-
-/// [`tube_edges`], reusing the given ring edges (and their vertices) where the tube meets
-/// another in them.
-fn tube_edges_sharing(s: &mut Solid, surf: &Surface, shared: [Option<usize>; 2]) -> (usize, usize, usize) {
-    let ring = |s: &mut Solid, last: bool, shared: Option<usize>| -> (usize, usize) {
-        if let Some(e) = shared {
-            return (e, s.edges[e].start);
-        }
-        let curve = surf.end_ring(last);
-        s.vertices.push(curve.eval(curve.domain().0));
-        let v = s.vertices.len() - 1;
-        s.edges.push(Edge { curve, start: v, end: v, pcurves: Vec::new() });
-        (s.edges.len() - 1, v)
-    };
-    let (ea, va) = ring(s, false, shared[0]);
-    let (eb, vb) = ring(s, true, shared[1]);
-    s.edges.push(Edge { curve: surf.seam(), start: va, end: vb, pcurves: Vec::new() });
-    (ea, eb, s.edges.len() - 1)
 }
