@@ -6,7 +6,7 @@ B-spline faces with a fixed Gauss order and are only about 3e-3 exact on these s
 NURBS cylinder of gmsh's own `convertToNURBS` is 9e-3 off), so they are checked to 5e-3. The
 exact check integrates the divergence theorem over the imported faces as OpenCASCADE evaluates
 them (`getValue`, `getDerivative`), composite Gauss in the parameters, with each face's outward
-side found by `isInside`: to 1e-6 of the report's exact `loft_volume` for exact files, and within
+side as OpenCASCADE oriented it in the solid (`getNormal`): to 1e-6 of the report's exact `loft_volume` for exact files, and within
 the reported deviation times the area (plus the same 1e-6) for interpolated ones.
 """
 
@@ -56,18 +56,9 @@ def panels(lo, hi, n):
     return (mid[:, None] + half[:, None] * x).ravel(), (half[:, None] * w).ravel()
 
 
-def outward(gmsh, vol, point, normal, size):
-    """+1 if `normal` at `point` of a face of volume `vol` points out of it, else -1."""
-    probe = point + normal * 1e-6 * size
-    inside = gmsh.model.isInside(3, vol, list(probe))
-    return -1.0 if inside > 0 else 1.0
-
-
 def quadrature_volume(gmsh, vol):
     """The divergence theorem over every face of `vol` as OpenCASCADE evaluates it: (1/3) sum of
     the flux of the position through each face (planes through their boundary curves)."""
-    lo, hi = gmsh.model.getBoundingBox(3, vol)[:3], gmsh.model.getBoundingBox(3, vol)[3:]
-    size = float(np.linalg.norm(np.subtract(hi, lo)))
     total = 0.0
     for _, face in gmsh.model.getBoundary([(3, vol)], oriented=False):
         face = abs(face)
@@ -87,7 +78,6 @@ def quadrature_volume(gmsh, vol):
             areas.sort()
             area = areas[-1] - sum(areas[:-1])
             n = np.array(gmsh.model.getNormal(face, [(u0 + u1) / 2, (v0 + v1) / 2]))
-            n *= outward(gmsh, vol, anchor - (anchor - np.array(gmsh.model.getValue(2, face, [(u0 + u1) / 2, (v0 + v1) / 2]))) * 0.5, n, size)
             total += float(anchor @ n) * area / 3.0
             continue
         u, wu = panels(u0, u1, max(160, int(np.ceil((u1 - u0) / 0.25))))
@@ -97,11 +87,10 @@ def quadrature_volume(gmsh, vol):
         p = np.array(gmsh.model.getValue(2, face, par)).reshape(-1, 3)
         d = np.array(gmsh.model.getDerivative(2, face, par)).reshape(-1, 6)
         cr = np.cross(d[:, :3], d[:, 3:])
-        # The outward side by a majority of probes spread over the face (a thin layer's probe
-        # can cross its other side where the layer is thinner than the probe step).
-        votes = [outward(gmsh, vol, p[k], cr[k] / np.linalg.norm(cr[k]), size)
-                 for k in np.linspace(0, len(p) - 1, 9).astype(int)[1:-1]]
-        sign = 1.0 if sum(votes) > 0 else -1.0
+        # The face's outward side in its solid as OpenCASCADE oriented it (the file's same_sense
+        # flags): gmsh's normal of a face of a single imported solid is the outward one.
+        k = len(p) // 2
+        sign = float(np.sign(np.array(gmsh.model.getNormal(face, par[2 * k:2 * k + 2])) @ cr[k]))
         total += sign * float(((p * cr).sum(1) * np.outer(wu, wv).ravel()).sum()) / 3.0
     return total
 

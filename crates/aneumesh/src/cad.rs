@@ -15,6 +15,7 @@
 use crate::cases::Case;
 use crate::request::Format;
 use crate::{Error, Result};
+use aneumesh_cad::step::{self, Body};
 use aneumesh_cad::tube::{circle, circle_knots, hermite_drow, hermite_knots, hermite_row};
 use aneumesh_cad::{layer_solid, Plane, Solid, Tube};
 use aneumesh_io::OutputSet;
@@ -55,7 +56,7 @@ pub fn add(out: &mut OutputSet, case: &Case, model: &Model, formats: &[Format]) 
         (1..tubes.len()).flat_map(|b| runs(&tubes[b], Some(&tubes[b - 1]))).flat_map(|(a, b)| [a, b]).collect();
     splits.sort_unstable();
     splits.dedup();
-    let mut all = Vec::new();
+    let mut bodies: Vec<Body> = Vec::new();
     let mut regions = Vec::new();
     for r in model.regions() {
         let ri = model.stack().regions().iter().position(|&x| x == r.region).unwrap_or(0);
@@ -70,8 +71,10 @@ pub fn add(out: &mut OutputSet, case: &Case, model: &Model, formats: &[Format]) 
         }
         let mut files = Vec::new();
         if formats.contains(&Format::Step) {
-            out.add(&format!("{name}.step"), aneumesh_cad::step::write(&name, &solids).into_bytes());
+            let b: Vec<Body> = solids.iter().map(aneumesh_cad::step::body).collect();
+            out.add(&format!("{name}.step"), step::assemble(&name, &b.iter().collect::<Vec<_>>()).into_bytes());
             files.push(format!("{name}.step"));
+            bodies.extend(b);
         }
         if formats.contains(&Format::Iges) {
             out.add(&format!("{name}.igs"), aneumesh_cad::iges::write(&name, &solids).into_bytes());
@@ -79,10 +82,9 @@ pub fn add(out: &mut OutputSet, case: &Case, model: &Model, formats: &[Format]) 
         }
         let dev = deviation[ri].max(if ri > 0 { deviation[ri - 1] } else { 0.0 });
         regions.push(CadRegion { kind: if exact { "exact" } else { "interpolated" }, max_deviation_mm: dev, files });
-        all.extend(solids);
     }
     if formats.contains(&Format::Step) {
-        out.add("model.step", aneumesh_cad::step::write("model", &all).into_bytes());
+        out.add("model.step", step::assemble("model", &bodies.iter().collect::<Vec<_>>()).into_bytes());
     }
     Ok(regions)
 }
@@ -229,28 +231,32 @@ fn interpolated_tubes(case: &Case, model: &Model) -> Result<Vec<Tube>> {
     let h = (1e-4 * len).min(0.25 * spacing);
     let table = case.loft.table(2 * m);
     // Rows at each ring; s-derivatives by second-order differences (one-sided at the ends, where
-    // the loft has no points beyond).
-    let mut per_b: Vec<Rows> = vec![(Vec::new(), Vec::new()); nb];
-    for (k, &s) in rings.iter().enumerate() {
-        let (s1, s2, w) = if k == 0 {
-            (s + h, s + 2.0 * h, [-1.5, 2.0, -0.5])
+    // the loft has no points beyond). All samples in one increasing list, so the section frames
+    // are computed in one pass along the centerline.
+    let stencil = |k: usize| -> ([f64; 3], [f64; 3], usize) {
+        if k == 0 {
+            ([0.0, h, 2.0 * h], [-1.5, 2.0, -0.5], 0)
         } else if k + 1 == rings.len() {
-            (s - h, s - 2.0 * h, [1.5, -2.0, 0.5])
+            ([-2.0 * h, -h, 0.0], [0.5, -2.0, 1.5], 2)
         } else {
-            (s - h, s + h, [0.0, -0.5, 0.5])
-        };
-        let pts = loft_points(case, &table, &[s, s1, s2], m)?;
-        for b in 0..nb {
-            let grid = |i: usize| -> Vec<DVec3> { (0..m).map(|j| pts[i][b][2 * j]).collect() };
-            let (p0, p1, p2) = (grid(0), grid(1), grid(2));
-            let (d0, d1, d2) =
-                (angle_derivatives(&pts[0][b], m), angle_derivatives(&pts[1][b], m), angle_derivatives(&pts[2][b], m));
-            let ds = |a: &[DVec3], b1: &[DVec3], c: &[DVec3]| -> Vec<DVec3> {
-                (0..m).map(|j| (a[j] * w[0] + b1[j] * w[1] + c[j] * w[2]) / h).collect()
+            ([-h, 0.0, h], [-0.5, 0.0, 0.5], 1)
+        }
+    };
+    let samples: Vec<f64> =
+        rings.iter().enumerate().flat_map(|(k, &s)| stencil(k).0.map(|o| (s + o).clamp(0.0, len))).collect();
+    let pts = loft_points(case, &table, &samples, m)?;
+    let mut per_b: Vec<Rows> = vec![(Vec::new(), Vec::new()); nb];
+    for k in 0..rings.len() {
+        let (_, w, at) = stencil(k);
+        for (b, rows) in per_b.iter_mut().enumerate() {
+            let grid = |i: usize| -> Vec<DVec3> { (0..m).map(|j| pts[3 * k + i][b][2 * j]).collect() };
+            let p = [grid(0), grid(1), grid(2)];
+            let d = [0, 1, 2].map(|i| angle_derivatives(&pts[3 * k + i][b], m));
+            let ds = |f: &[Vec<DVec3>; 3]| -> Vec<DVec3> {
+                (0..m).map(|j| (f[0][j] * w[0] + f[1][j] * w[1] + f[2][j] * w[2]) / h).collect()
             };
-            let (pu, du) = (ds(&p0, &p1, &p2), ds(&d0, &d1, &d2));
-            per_b[b].0.push(hermite_row(&p0, &d0));
-            per_b[b].1.push(hermite_drow(&pu, &du));
+            rows.0.push(hermite_row(&p[at], &d[at]));
+            rows.1.push(hermite_drow(&ds(&p), &ds(&d)));
         }
     }
     Ok(per_b
@@ -277,8 +283,9 @@ const DEVIATION_RAYS: usize = 32;
 fn deviation(case: &Case, table: &AngleTable, t: &Tube, b: usize, exact: bool) -> Result<f64> {
     let m = DEVIATION_RAYS;
     let surf = t.surface(0, t.u.len() - 1);
-    let mut s: Vec<f64> = t.u.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    s.extend_from_slice(&t.u);
+    // The rows and the midpoints between them, in increasing order (one pass of frames).
+    let mut s: Vec<f64> = t.u.windows(2).flat_map(|w| [w[0], 0.5 * (w[0] + w[1])]).collect();
+    s.push(t.u[t.u.len() - 1]);
     let lb = case.stack.boundaries()[b];
     let mut worst: f64 = 0.0;
     if exact {

@@ -211,3 +211,48 @@ fn cap(s: &mut Solid, plane: Plane, rings: &[usize], loops: Vec<Vec<(usize, bool
     }
     s.faces.push(Face { geometry: FaceGeometry::Plane(plane), same_sense: true, loops });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tube::tests_cyl;
+
+    /// The cylinder of radius 2 scaled radially by `f` at every row.
+    fn scaled(f: &[f64]) -> Tube {
+        let mut t = tests_cyl();
+        for (k, row) in t.rows.iter_mut().enumerate() {
+            for p in row.iter_mut() {
+                (p.x, p.y) = (p.x * f[k], p.y * f[k]);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn a_layer_is_closed_with_annular_caps_or_shared_rings() {
+        let outer = tests_cyl();
+        let inner = scaled(&[0.5, 0.5, 0.5]);
+        let s = layer_solid("wall", &outer, Some(&inner), 0, 2, &[1]);
+        s.check_closed().unwrap();
+        // Two faces per tube (split at knot 1) and two annuli of two loops each.
+        assert_eq!(s.faces.len(), 6);
+        assert_eq!(s.faces.iter().filter(|f| f.loops.len() == 2).count(), 2);
+        // A layer of zero thickness at both ends closes on its end rings: no caps.
+        let pinched = scaled(&[1.0, 0.5, 1.0]);
+        let s = layer_solid("ilt", &outer, Some(&pinched), 0, 2, &[]);
+        s.check_closed().unwrap();
+        assert_eq!(s.faces.len(), 2);
+        assert!(s.faces.iter().all(|f| matches!(f.geometry, FaceGeometry::Nurbs(_))));
+        // Every edge has a parameter curve on each face using it.
+        for e in &s.edges {
+            assert_eq!(e.pcurves.len(), 2);
+        }
+    }
+
+    #[test]
+    fn check_closed_finds_an_open_shell() {
+        let mut s = layer_solid("lumen", &tests_cyl(), None, 0, 2, &[]);
+        s.faces.pop();
+        assert!(s.check_closed().unwrap_err().contains("used"));
+    }
+}

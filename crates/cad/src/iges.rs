@@ -265,3 +265,26 @@ pub fn write(name: &str, solids: &[Solid]) -> String {
     line(&mut out, &t, 'T', 1);
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_line_is_80_columns_and_the_terminate_line_counts_the_sections() {
+        let t = crate::tube::tests_cyl();
+        let s = crate::brep::layer_solid("lumen", &t, None, 0, 2, &[1]);
+        let text = write("lumen", &[s]);
+        assert!(text.lines().all(|l| l.len() == 80), "a line is not 80 columns");
+        let count = |c: char| text.lines().filter(|l| l.as_bytes()[72] == c as u8).count();
+        let last = text.lines().last().unwrap();
+        let expected = format!("S{:>7}G{:>7}D{:>7}P{:>7}", count('S'), count('G'), count('D'), count('P'));
+        assert!(last.starts_with(&expected), "{last} vs {expected}");
+        // One solid (186) of one shell, three faces (the side and two caps).
+        let types: Vec<&str> =
+            text.lines().filter(|l| l.as_bytes()[72] == b'D').step_by(2).map(|l| l[..8].trim()).collect();
+        assert_eq!(types.iter().filter(|&&t| t == "186").count(), 1);
+        assert_eq!(types.iter().filter(|&&t| t == "510").count(), 4);
+        assert_eq!(text, write("lumen", &[crate::brep::layer_solid("lumen", &t, None, 0, 2, &[1])]));
+    }
+}

@@ -5,24 +5,33 @@
 /// `x` in STEP's and IGES's real syntax: `1.`, `-0.25`, `1.5E-7`. Non-finite values are the
 /// caller's to refuse; they are written as `0.`.
 pub fn real(x: f64) -> String {
+    let mut s = String::with_capacity(24);
+    push_real(&mut s, x);
+    s
+}
+
+/// [`real`], appended to `out` without an allocation of its own (the writers format hundreds
+/// of thousands of coordinates).
+pub fn push_real(out: &mut String, x: f64) {
+    use std::fmt::Write;
     if !x.is_finite() {
-        return "0.".into();
+        out.push_str("0.");
+        return;
     }
-    let s = format!("{x:?}");
-    let (mantissa, exponent) = match s.find('e') {
-        Some(i) => (&s[..i], Some(&s[i + 1..])),
-        None => (s.as_str(), None),
-    };
-    let mut m = mantissa.to_string();
-    if !m.contains('.') {
-        m.push('.');
+    let start = out.len();
+    // Writing to a String cannot fail.
+    let _ = write!(out, "{x:?}");
+    let e = out[start..].find('e').map(|i| start + i);
+    let mantissa_end = e.unwrap_or(out.len());
+    let mantissa = &out[start..mantissa_end];
+    if mantissa.ends_with(".0") {
+        // `1.0` -> `1.`, `1.0e-7` -> `1.e-7`.
+        out.remove(mantissa_end - 1);
+    } else if !mantissa.contains('.') {
+        out.insert(mantissa_end, '.');
     }
-    if m.ends_with(".0") {
-        m.pop();
-    }
-    match exponent {
-        Some(e) => format!("{m}E{e}"),
-        None => m,
+    if let Some(i) = out[start..].find('e') {
+        out.replace_range(start + i..start + i + 1, "E");
     }
 }
 

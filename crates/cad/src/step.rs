@@ -5,7 +5,7 @@
 //! millimetres. The header has no time stamp: the same solids give the same bytes.
 
 use crate::brep::{FaceGeometry, Solid};
-use crate::num::real;
+use crate::num::{push_real, real};
 use crate::nurbs::{knot_multiplicities, Curve, Surface};
 use glam::{DVec3, DVec4};
 use std::fmt::Write;
@@ -26,7 +26,22 @@ impl Entities {
     }
 
     fn point(&mut self, p: DVec3) -> usize {
-        self.add(&format!("CARTESIAN_POINT('',({},{},{}))", real(p.x), real(p.y), real(p.z)))
+        self.coordinates(&[p.x, p.y, p.z])
+    }
+
+    /// A `CARTESIAN_POINT` written straight into the text (the bulk of every file).
+    fn coordinates(&mut self, c: &[f64]) -> usize {
+        let id = self.next;
+        self.next += 1;
+        let _ = write!(self.text, "#{id}=CARTESIAN_POINT('',(");
+        for (k, &x) in c.iter().enumerate() {
+            if k > 0 {
+                self.text.push(',');
+            }
+            push_real(&mut self.text, x);
+        }
+        self.text.push_str("));\n");
+        id
     }
 
     fn direction(&mut self, d: DVec3) -> usize {
@@ -34,7 +49,7 @@ impl Entities {
     }
 
     fn point2(&mut self, x: f64, y: f64) -> usize {
-        self.add(&format!("CARTESIAN_POINT('',({},{}))", real(x), real(y)))
+        self.coordinates(&[x, y])
     }
 
     /// Control points as Cartesian points (divided by their weights), in 2D for a parameter
@@ -100,14 +115,14 @@ fn surface(e: &mut Entities, s: &Surface) -> usize {
     }
 }
 
-/// Escapes a name for a STEP string (apostrophes doubled; anything outside printable ASCII
-/// replaced, as the exchange structure's basic alphabet is ASCII).
+/// Escapes a name for a STEP string (apostrophes doubled; `#`, which [`shifted`] would take for a
+/// reference, and anything outside printable ASCII replaced, as the exchange structure's basic alphabet is ASCII).
 fn string(s: &str) -> String {
     s.chars()
         .map(|c| {
             if c == '\'' {
                 "''".to_string()
-            } else if (' '..='~').contains(&c) {
+            } else if (' '..='~').contains(&c) && c != '#' {
                 c.to_string()
             } else {
                 "_".into()
@@ -192,11 +207,66 @@ fn flag(b: bool) -> &'static str {
     }
 }
 
+/// One solid's entities, numbered from 1 (its own 2D parameter context first, the
+/// `MANIFOLD_SOLID_BREP` last), to be placed in a file by [`assemble`] with every reference
+/// shifted: a solid written into its region's file and into `model.step` is formatted once.
+#[derive(Clone, Debug)]
+pub struct Body {
+    text: String,
+    count: usize,
+}
+
+/// The entities of `solid` (which should pass [`Solid::check_closed`]).
+pub fn body(solid_: &Solid) -> Body {
+    let mut e = Entities { text: String::new(), next: 1 };
+    let ctx2 = e.add(
+        "(GEOMETRIC_REPRESENTATION_CONTEXT(2)PARAMETRIC_REPRESENTATION_CONTEXT()REPRESENTATION_CONTEXT('2D SPACE',''))",
+    );
+    solid(&mut e, solid_, ctx2);
+    Body { count: e.next - 1, text: e.text }
+}
+
+/// Appends `text` with every entity reference `#n` turned into `#(n + offset)` (names carry no
+/// `#`: [`string`] replaces it).
+fn shifted(out: &mut String, text: &str, offset: usize) {
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    let mut copied = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'#' {
+            let start = i + 1;
+            let mut j = start;
+            while j < bytes.len() && bytes[j].is_ascii_digit() {
+                j += 1;
+            }
+            if j > start {
+                out.push_str(&text[copied..start]);
+                let n: usize = text[start..j].parse().unwrap_or(0);
+                let _ = write!(out, "{}", n + offset);
+                copied = j;
+            }
+            i = j.max(i + 1);
+        } else {
+            i += 1;
+        }
+    }
+    out.push_str(&text[copied..]);
+}
+
 /// The STEP file of `solids`, one product named `product` whose shape is all of them. Every
 /// solid should pass [`Solid::check_closed`].
 pub fn write(product: &str, solids: &[Solid]) -> String {
+    let bodies: Vec<Body> = solids.iter().map(body).collect();
+    assemble(product, &bodies.iter().collect::<Vec<_>>())
+}
+
+/// The STEP file of the solids' `bodies`, one product named `product` whose shape is all of them.
+pub fn assemble(product: &str, bodies: &[&Body]) -> String {
     let name = string(product);
-    let mut e = Entities { text: String::new(), next: 1 };
+    let mut e = Entities {
+        text: String::with_capacity(bodies.iter().map(|b| b.text.len() + b.text.len() / 8).sum::<usize>() + 4096),
+        next: 1,
+    };
     let app = e.add("APPLICATION_CONTEXT('core data for automotive mechanical design processes')");
     e.add(&format!("APPLICATION_PROTOCOL_DEFINITION('international standard','automotive_design',2000,#{app})"));
     let pc = e.add(&format!("PRODUCT_CONTEXT('',#{app},'mechanical')"));
@@ -215,10 +285,13 @@ pub fn write(product: &str, solids: &[Solid]) -> String {
     let ctx = e.add(&format!(
         "(GEOMETRIC_REPRESENTATION_CONTEXT(3)GLOBAL_UNCERTAINTY_ASSIGNED_CONTEXT((#{unc}))GLOBAL_UNIT_ASSIGNED_CONTEXT((#{mm},#{rad},#{sr}))REPRESENTATION_CONTEXT('',''))"
     ));
-    let ctx2 = e.add(
-        "(GEOMETRIC_REPRESENTATION_CONTEXT(2)PARAMETRIC_REPRESENTATION_CONTEXT()REPRESENTATION_CONTEXT('2D SPACE',''))",
-    );
-    let items: Vec<String> = solids.iter().map(|s| format!("#{}", solid(&mut e, s, ctx2))).collect();
+    let mut items = Vec::with_capacity(bodies.len());
+    for b in bodies {
+        let offset = e.next - 1;
+        shifted(&mut e.text, &b.text, offset);
+        e.next += b.count;
+        items.push(format!("#{}", offset + b.count));
+    }
     let rep = e.add(&format!("ADVANCED_BREP_SHAPE_REPRESENTATION('{name}',({}),#{ctx})", items.join(",")));
     e.add(&format!("SHAPE_DEFINITION_REPRESENTATION(#{pds},#{rep})"));
     let mut out = String::with_capacity(e.text.len() + 512);
@@ -229,4 +302,36 @@ pub fn write(product: &str, solids: &[Solid]) -> String {
     out.push_str(&e.text);
     out.push_str("ENDSEC;\nEND-ISO-10303-21;\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn references_are_shifted_and_names_keep_no_hash() {
+        let mut out = String::new();
+        shifted(&mut out, "#1=A('',#2,(#10,#3));\n#2=B(#1);", 5);
+        assert_eq!(out, "#6=A('',#7,(#15,#8));\n#7=B(#6);");
+        assert_eq!(string("it's #1"), "it''s _1");
+    }
+
+    #[test]
+    fn a_model_file_holds_every_body_and_refers_to_existing_entities() {
+        let t = crate::tube::tests_cyl();
+        let s = crate::brep::layer_solid("a", &t, None, 0, 2, &[1]);
+        s.check_closed().unwrap();
+        let b = body(&s);
+        let text = assemble("model", &[&b, &b]);
+        let defined: Vec<usize> =
+            text.lines().filter_map(|l| l.strip_prefix('#')?.split('=').next()?.parse().ok()).collect();
+        assert_eq!(defined, (1..=defined.len()).collect::<Vec<_>>());
+        assert_eq!(text.matches("MANIFOLD_SOLID_BREP").count(), 2);
+        for (k, _) in text.match_indices('#') {
+            let n: String = text[k + 1..].chars().take_while(|c| c.is_ascii_digit()).collect();
+            let n: usize = n.parse().unwrap();
+            assert!(n >= 1 && n <= defined.len(), "#{n}");
+        }
+        assert_eq!(text, assemble("model", &[&body(&s), &body(&s)]));
+    }
 }
