@@ -482,7 +482,7 @@ def sections(config: Union[PathLike, Dict[str, Any]], **options: Any) -> Model:
             ``layers``).
         **options: the options of every mode, the CLI's flags with ``_`` for ``-``:
             ``formats`` (list: ``stl``, ``obj``, ``vtk``, ``vtp``; with a volume ``msh``,
-            ``msh22``, ``vtu``, ``inp``), ``volume`` (``tet4``, ``tet10``, ``hex8``),
+            ``msh22``, ``vtu``, ``inp``; CAD solids of a loft ``step``, ``iges``), ``volume`` (``tet4``, ``tet10``, ``hex8``),
             ``wall_layers``, ``ilt_layers``, ``bl_first_height``, ``bl_growth``, ``bl_count``,
             ``binary``, ``stl_ascii``, ``vtp_binary``, ``inp_hex_type`` (``C3D8I``, ``C3D8R``,
             ``C3D8``), ``edge_length``, ``segments``,
