@@ -28,6 +28,8 @@ CASES = {
     "eccentric": ["idealized", "--wall-thickness-ilt", "4", "--ilt-angle", "180", "--ilt-width", "200",
                   "--regions", "wall"],
     "arch": ["sections", "--config", DATA / "sections" / "arch.json"],
+    # Star-shaped polyline contours and Fourier sections, lofted in sections mode.
+    "contours": ["sections", "--config", DATA / "sections" / "contours.json"],
     "patient": ["patient", "--centerline", F / "centerline.txt", "--wall-area", F / "wall_area.txt",
                 "--lumen-area", F / "lumen_area.txt", "--wall-thickness", "1.5"],
     "extended": ["idealized", "--extend-inlet", "2", "--extend-outlet", "3"],

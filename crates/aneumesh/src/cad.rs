@@ -133,9 +133,15 @@ fn tubes(case: &Case, model: &Model) -> Result<(Vec<Tube>, bool, Vec<f64>)> {
     for t in &tubes {
         t.validate().map_err(|e| Error::Geometry(format!("CAD surface: {e}")))?;
     }
-    let table = loft.table(2 * DEVIATION_RAYS);
-    let deviation =
-        tubes.iter().enumerate().map(|(b, t)| deviation(case, &table, t, b, exact)).collect::<Result<Vec<f64>>>()?;
+    // An exact tube is checked on a few rays; an interpolated one at a quarter of the grid's ray
+    // spacing, which also lands next to the kinks of contour sections between the grid's rays.
+    let rays = if exact { DEVIATION_RAYS } else { 2 * model.segments().max(8) };
+    let table = loft.table(2 * rays);
+    let deviation = tubes
+        .iter()
+        .enumerate()
+        .map(|(b, t)| deviation(case, &table, t, b, exact, rays))
+        .collect::<Result<Vec<f64>>>()?;
     Ok((tubes, exact, deviation))
 }
 
@@ -272,16 +278,15 @@ fn interpolated_tubes(case: &Case, model: &Model) -> Result<Vec<Tube>> {
         .collect())
 }
 
-/// Rays per half turn on which [`deviation`] compares a tube with the loft.
+/// Half the rays on which [`deviation`] compares an exact tube with the loft.
 const DEVIATION_RAYS: usize = 32;
 
 /// The largest distance between tube `t` and the exact loft's selected boundary `b`, at the
-/// parameters half-way between its rows and at the rows, on `2 DEVIATION_RAYS` rays (an
+/// parameters half-way between its rows and at the rows, on `2 m` rays (an
 /// interpolant is furthest from what it interpolates between its data). An interpolated tube's
 /// v is the angle over 2 pi, so it is compared point for point; an exact one's (a rational
 /// circle's, not uniform in angle) by its distance from the round section in its plane.
-fn deviation(case: &Case, table: &AngleTable, t: &Tube, b: usize, exact: bool) -> Result<f64> {
-    let m = DEVIATION_RAYS;
+fn deviation(case: &Case, table: &AngleTable, t: &Tube, b: usize, exact: bool, m: usize) -> Result<f64> {
     let surf = t.surface(0, t.u.len() - 1);
     // The rows and the midpoints between them, in increasing order (one pass of frames).
     let mut s: Vec<f64> = t.u.windows(2).flat_map(|w| [w[0], 0.5 * (w[0] + w[1])]).collect();
