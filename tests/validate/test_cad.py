@@ -120,13 +120,14 @@ def test_each_region_is_one_solid_with_the_loft_volume(built, gmsh_api, name):
             mass = gmsh.model.occ.getMass(3, vols[0])
             assert abs(mass - exact) <= 5e-3 * exact, f"{path}: getMass {mass} vs {exact}"
             if ext == "step":
+                # (IGES caps are trimmed B-spline patches, which this quadrature does not trim.)
                 q = quadrature_volume(gmsh, vols[0])
                 slack = 1e-6 * exact + reg["cad_max_deviation_mm"] * surface_area(gmsh, vols[0])
                 assert abs(q - exact) <= slack, f"{path}: {q} vs {exact} (slack {slack})"
-                gmsh.model.mesh.generate(2)
-                _, tris, _ = gmsh.model.mesh.getElements(2)
-                assert sum(len(t) for t in tris) > 0, f"{path}: no surface mesh"
-                gmsh.model.mesh.clear()
+            gmsh.model.mesh.generate(2)
+            _, tris, _ = gmsh.model.mesh.getElements(2)
+            assert sum(len(t) for t in tris) > 0, f"{path}: no surface mesh"
+            gmsh.model.mesh.clear()
 
 
 @pytest.mark.parametrize("name", ["default", "ilt", "arch"])
