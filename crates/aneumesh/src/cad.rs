@@ -51,9 +51,17 @@ pub fn wanted(formats: &[Format]) -> bool {
 pub fn add(out: &mut OutputSet, case: &Case, model: &Model, formats: &[Format]) -> Result<Vec<CadRegion>> {
     let (tubes, exact, deviation) = tubes(case, model)?;
     // Every face is split where any layer starts or ends, so a region's side is made of the very
-    // faces of its neighbours (the wall over a thrombus: lumen wall, thrombus surface, lumen wall).
-    let mut splits: Vec<usize> =
-        (1..tubes.len()).flat_map(|b| runs(&tubes[b], Some(&tubes[b - 1]))).flat_map(|(a, b)| [a, b]).collect();
+    // faces of its neighbours (the wall over a thrombus: lumen wall, thrombus surface, lumen wall),
+    // and at every station: OpenCASCADE's mass properties integrate a face at a fixed order, so
+    // one face per station interval makes them about 50 times closer (default case: 2.4e-3 off
+    // on one face per tube).
+    let stations: Vec<usize> =
+        case.loft.stations().iter().filter_map(|st| tubes[0].u.iter().position(|&u| u == st.s)).collect();
+    let mut splits: Vec<usize> = (1..tubes.len())
+        .flat_map(|b| runs(&tubes[b], Some(&tubes[b - 1])))
+        .flat_map(|(a, b)| [a, b])
+        .chain(stations)
+        .collect();
     splits.sort_unstable();
     splits.dedup();
     let mut bodies: Vec<Body> = Vec::new();

@@ -55,24 +55,30 @@ impl Entities {
     /// Control points as Cartesian points (divided by their weights), in 2D for a parameter
     /// plane's curve.
     fn points(&mut self, control: &[DVec4], two_d: bool) -> String {
-        let ids: Vec<String> = control
-            .iter()
-            .map(|h| {
-                let p = h.truncate() / h.w;
-                format!("#{}", if two_d { self.point2(p.x, p.y) } else { self.point(p) })
-            })
-            .collect();
-        ids.join(",")
+        let mut ids = String::with_capacity(8 * control.len());
+        for (k, h) in control.iter().enumerate() {
+            let p = h.truncate() / h.w;
+            let id = if two_d { self.point2(p.x, p.y) } else { self.point(p) };
+            let _ = write!(ids, "{}#{id}", if k > 0 { "," } else { "" });
+        }
+        ids
     }
 }
 
-fn list<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
-    items.iter().map(f).collect::<Vec<_>>().join(",")
+fn list<T>(items: &[T], f: impl Fn(&mut String, &T)) -> String {
+    let mut out = String::with_capacity(20 * items.len());
+    for (k, item) in items.iter().enumerate() {
+        if k > 0 {
+            out.push(',');
+        }
+        f(&mut out, item);
+    }
+    out
 }
 
 fn knots_text(knots: &[f64]) -> (String, String) {
     let (values, mult) = knot_multiplicities(knots);
-    (list(&mult, |m| m.to_string()), list(&values, |&k| real(k)))
+    (list(&mult, |o, m| o.push_str(&m.to_string())), list(&values, |o, &k| push_real(o, k)))
 }
 
 fn curve(e: &mut Entities, c: &Curve, two_d: bool) -> usize {
@@ -81,7 +87,7 @@ fn curve(e: &mut Entities, c: &Curve, two_d: bool) -> usize {
     let closed = ".F.";
     let p = c.degree;
     if c.is_rational() {
-        let w = list(&c.control, |h| real(h.w));
+        let w = list(&c.control, |o, h| push_real(o, h.w));
         e.add(&format!(
             "(BOUNDED_CURVE()B_SPLINE_CURVE({p},({pts}),.UNSPECIFIED.,{closed},.F.)B_SPLINE_CURVE_WITH_KNOTS(({mult}),({knots}),.UNSPECIFIED.)CURVE()GEOMETRIC_REPRESENTATION_ITEM()RATIONAL_B_SPLINE_CURVE(({w}))REPRESENTATION_ITEM(''))"
         ))
@@ -102,8 +108,9 @@ fn surface(e: &mut Entities, s: &Surface) -> usize {
     let u_closed = ".F.";
     let v_closed = ".F.";
     if s.is_rational() {
-        let w: Vec<String> =
-            (0..s.nu).map(|i| format!("({})", list(&s.control[i * s.nv..(i + 1) * s.nv], |h| real(h.w)))).collect();
+        let w: Vec<String> = (0..s.nu)
+            .map(|i| format!("({})", list(&s.control[i * s.nv..(i + 1) * s.nv], |o, h| push_real(o, h.w))))
+            .collect();
         let w = w.join(",");
         e.add(&format!(
             "(BOUNDED_SURFACE()B_SPLINE_SURFACE({pu},{pv},({net}),.UNSPECIFIED.,{u_closed},{v_closed},.F.)B_SPLINE_SURFACE_WITH_KNOTS(({um}),({vm}),({uk}),({vk}),.UNSPECIFIED.)GEOMETRIC_REPRESENTATION_ITEM()RATIONAL_B_SPLINE_SURFACE(({w}))REPRESENTATION_ITEM('')SURFACE())"
@@ -218,7 +225,22 @@ pub struct Body {
 
 /// The entities of `solid` (which should pass [`Solid::check_closed`]).
 pub fn body(solid_: &Solid) -> Body {
-    let mut e = Entities { text: String::new(), next: 1 };
+    // About 70 bytes per control point (its CARTESIAN_POINT and its share of the lists), reserved
+    // at once: growing the text by doubling copied it and touched twice the memory.
+    let points: usize = solid_
+        .faces
+        .iter()
+        .map(|f| match &f.geometry {
+            FaceGeometry::Nurbs(s) => s.control.len(),
+            FaceGeometry::Plane(_) => 4,
+        })
+        .sum::<usize>()
+        + solid_
+            .edges
+            .iter()
+            .map(|e| e.curve.control.len() + e.pcurves.iter().map(|p| p.1.control.len()).sum::<usize>())
+            .sum::<usize>();
+    let mut e = Entities { text: String::with_capacity(80 * points + 4096), next: 1 };
     let ctx2 = e.add(
         "(GEOMETRIC_REPRESENTATION_CONTEXT(2)PARAMETRIC_REPRESENTATION_CONTEXT()REPRESENTATION_CONTEXT('2D SPACE',''))",
     );
