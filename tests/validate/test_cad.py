@@ -2,8 +2,9 @@
 model.step with every region, read back by OpenCASCADE through gmsh's Python API.
 
 Volumes are checked two ways. OpenCASCADE's own mass properties (`occ.getMass`) integrate
-B-spline faces with a fixed Gauss order and are only about 3e-3 exact on these surfaces (a
-NURBS cylinder of gmsh's own `convertToNURBS` is 9e-3 off), so they are checked to 5e-3. The
+B-spline faces with a fixed Gauss order (a NURBS cylinder of gmsh's own `convertToNURBS` is 9e-3
+off): about 2e-5 exact on the exact files (one face per station interval), up to 1.6e-3 on the
+contour sample's, so they are checked to 5e-3. The
 exact check integrates the divergence theorem over the imported faces as OpenCASCADE evaluates
 them (`getValue`, `getDerivative`), composite Gauss in the parameters, with each face's outward
 side as OpenCASCADE oriented it in the solid (`getNormal`): to 1e-6 of the report's exact `loft_volume` for exact files, and within
@@ -82,7 +83,7 @@ def quadrature_volume(gmsh, vol):
             n = np.array(gmsh.model.getNormal(face, [(u0 + u1) / 2, (v0 + v1) / 2]))
             total += float(anchor @ n) * area / 3.0
             continue
-        u, wu = panels(u0, u1, max(160, int(np.ceil((u1 - u0) / 0.25))))
+        u, wu = panels(u0, u1, max(16, int(np.ceil((u1 - u0) / 0.25))))
         v, wv = panels(v0, v1, 48)
         U, V = np.meshgrid(u, v, indexing="ij")
         par = list(np.stack([U.ravel(), V.ravel()], 1).ravel())
