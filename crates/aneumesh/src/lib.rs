@@ -34,6 +34,7 @@
 pub mod accuracy;
 mod argv;
 pub mod budget;
+mod cad;
 mod cases;
 pub mod cohort;
 mod encode;

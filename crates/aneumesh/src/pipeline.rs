@@ -170,7 +170,14 @@ pub fn build_here(req: &Request) -> Result<Build> {
         ModelRequest::SimVascular(v) => crate::simvascular::case(v, o)?,
         ModelRequest::Sections(s) => match crate::sections::parse(s, o.interp)? {
             crate::sections::Sections::Loft(case) => *case,
-            crate::sections::Sections::Solids(input) => return crate::solids::build(&input, o, &tol, t0),
+            crate::sections::Sections::Solids(input) => {
+                if let Some(f) = o.formats().into_iter().find(|f| matches!(f, Format::Step | Format::Iges)) {
+                    return Err(Error::Input(format!(
+                        "formats = {f}: sections with solids are combined by mesh booleans, and their trimmed B-reps are not exported; CAD files (step, iges) are written for lofted models (idealized, patient, vmtk, simvascular, and sections without solids)"
+                    )));
+                }
+                return crate::solids::build(&input, o, &tol, t0);
+            }
         },
     };
     let case = apply_extensions(case, o)?;
@@ -435,6 +442,11 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         region_files.push(encode::add(&mut out, results.next().unwrap_or_default())?);
     }
     let volume_files = encode::add(&mut out, results.next().unwrap_or_default())?;
+    let cad =
+        if crate::cad::wanted(&formats) { crate::cad::add(&mut out, case, &model, &formats)? } else { Vec::new() };
+    for (files, c) in region_files.iter_mut().zip(&cad) {
+        files.extend(c.files.iter().cloned());
+    }
     let t_encode = t0.elapsed();
     let mut report = report::layered(&report::Measured {
         case,
@@ -449,6 +461,10 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     report.warnings.extend(warnings);
     if let (Some((w, keep)), Some(Some(vr))) = (&written, report.volume_mesh.as_mut()) {
         vr.written = Some(report::written_volume(w, keep, case.names));
+    }
+    for (r, c) in report.regions.iter_mut().zip(&cad) {
+        r.cad_kind = Some(c.kind.to_string());
+        r.cad_max_deviation_mm = Some(c.max_deviation_mm);
     }
     if o.preview {
         let title = o.preview_title.clone().unwrap_or_default();

@@ -4,7 +4,8 @@ use aneumesh_core::Named;
 use std::fmt;
 
 /// An output format: surfaces (stl, obj, vtk, vtp) and, with a volume mesh, the volume formats
-/// (msh, msh22, vtu, inp, foam, mesh-complete; vtk is then the legacy volume mesh).
+/// (msh, msh22, vtu, inp, foam, mesh-complete; vtk is then the legacy volume mesh); CAD solids
+/// of a loft (step, iges).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Format {
@@ -20,6 +21,10 @@ pub enum Format {
     Foam,
     /// SimVascular's mesh-complete folders, one per domain (`volume::mesh_complete`).
     MeshComplete,
+    /// STEP AP214 B-rep solids of a lofted model (`aneumesh-cad`).
+    Step,
+    /// IGES 5.3 B-rep solids of a lofted model.
+    Iges,
 }
 
 impl Named for Format {
@@ -35,6 +40,8 @@ impl Named for Format {
         ("inp", Format::Inp),
         ("foam", Format::Foam),
         ("mesh-complete", Format::MeshComplete),
+        ("step", Format::Step),
+        ("iges", Format::Iges),
     ];
 }
 
