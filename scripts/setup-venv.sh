@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Create (if missing) the repository's Python environment `.venv` and install the pinned
-# validation tools into it: pytest, numpy, manifold3d, tetgen, pytetwild, meshio, trimesh, gmsh.
+# validation tools into it: pytest, numpy, manifold3d, tetgen, pytetwild, meshio, trimesh, gmsh,
+# and OpenCASCADE's bindings (OCP).
 #
 #   bash scripts/setup-venv.sh           # validation suite (also all scripts/bench-peers.py uses)
 #   bash scripts/setup-venv.sh --bench   # plus requirements-bench.txt (no extra pins today)
@@ -31,7 +32,7 @@ for arg in "$@"; do
     esac
 done
 
-reqs=("$here/requirements-validate.txt")
+reqs=("$here/requirements-validate.txt" "$here/requirements-validate-nodeps.txt")
 if [[ $bench -eq 1 ]]; then
     reqs+=("$here/requirements-bench.txt")
 fi
@@ -53,14 +54,17 @@ install() {
         fi
         echo "setup-venv: installing $(basename "$req")" >&2
         rm -f "$venv"/.stamp-"$name"-*
+        local deps=()
+        # A *-nodeps file pins packages whose own metadata conflicts with our pins (see it).
+        if [[ "$name" == *-nodeps ]]; then deps=(--no-deps); fi
         "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-            --no-input --progress-bar off -r "$req"
+            --no-input --progress-bar off "${deps[@]}" -r "$req"
         touch "$stamp"
     done
 }
 
 # Import check: every validator must load, or the suite would fail confusingly later.
-mods="numpy pytest manifold3d tetgen pytetwild meshio trimesh gmsh vtkmodules.vtkIOXML vtkmodules.vtkIOLegacy"
+mods="numpy pytest manifold3d tetgen pytetwild meshio trimesh gmsh vtkmodules.vtkIOXML vtkmodules.vtkIOLegacy OCP.BRepCheck"
 check() {
     "$venv/bin/python" - $mods <<'PY'
 import importlib

@@ -1,5 +1,7 @@
 """CAD export (issue 15): `--formats step,iges` writes each region as one closed B-rep solid and
-model.step with every region, read back by OpenCASCADE through gmsh's Python API.
+model.step with every region, read back by OpenCASCADE through gmsh's Python API, and checked by
+OpenCASCADE's own shape checker (BRepCheck_Analyzer, through the OCP bindings) with its adaptive
+volume integration.
 
 Volumes are checked two ways. OpenCASCADE's own mass properties (`occ.getMass`) integrate
 B-spline faces with a fixed Gauss order (a NURBS cylinder of gmsh's own `convertToNURBS` is 9e-3
@@ -165,3 +167,68 @@ def test_boolean_solids_are_refused(tmp_path):
     assert proc.returncode == 2, proc.stderr
     assert "formats = step" in proc.stderr and "booleans" in proc.stderr, proc.stderr
     assert not out.exists() or not any(out.iterdir())
+
+
+def occ_read(path):
+    """The shape of a STEP or IGES file as OpenCASCADE's own readers (OCP bindings) give it."""
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.IGESControl import IGESControl_Reader
+    from OCP.STEPControl import STEPControl_Reader
+    reader = STEPControl_Reader() if path.suffix == ".step" else IGESControl_Reader()
+    assert reader.ReadFile(str(path)) == IFSelect_RetDone, path
+    reader.TransferRoots()
+    return reader.OneShape()
+
+
+def occ_solids(shape):
+    from OCP.TopAbs import TopAbs_SOLID
+    from OCP.TopExp import TopExp_Explorer
+    found, e = [], TopExp_Explorer(shape, TopAbs_SOLID)
+    while e.More():
+        found.append(e.Current())
+        e.Next()
+    return found
+
+
+def occ_volume(shape):
+    """Volume by OpenCASCADE's adaptive integration (relative error bound 1e-9), trimmed faces
+    included, unlike gmsh's getMass with its fixed Gauss order."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props, 1e-9)
+    return props.Mass()
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_opencascade_checker_accepts_every_solid(built, name):
+    """OpenCASCADE's shape checker (BRepCheck_Analyzer: topology, closed shells, edges on their
+    faces within tolerance, self-intersecting wires) accepts every region's STEP and IGES solid
+    and model.step, and its adaptive volume of each is the exact loft volume: to 1e-6 for the
+    exact files, within the deviation times the area for interpolated ones."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    case = built(name)
+    regions = case.report["regions"]
+    for reg in regions:
+        for ext in ("step", "igs"):
+            path = case.out / f"{reg['name']}.{ext}"
+            shape = occ_read(path)
+            assert BRepCheck_Analyzer(shape).IsValid(), f"{path}: BRepCheck_Analyzer refuses it"
+            solids = occ_solids(shape)
+            assert len(solids) == 1, f"{path}: {len(solids)} solids"
+            area = GProp_GProps()
+            BRepGProp.SurfaceProperties_s(shape, area)
+            exact = reg["loft_volume"]
+            slack = 1e-6 * exact + reg["cad_max_deviation_mm"] * area.Mass()
+            v = occ_volume(shape)
+            assert abs(v - exact) <= slack, f"{path}: OpenCASCADE volume {v} vs {exact} (slack {slack})"
+    model = occ_read(case.out / "model.step")
+    assert BRepCheck_Analyzer(model).IsValid(), "model.step: BRepCheck_Analyzer refuses it"
+    solids = occ_solids(model)
+    assert len(solids) == len(regions), f"model.step: {len(solids)} solids for {len(regions)} regions"
+    want = sorted(r["loft_volume"] for r in regions)
+    got = sorted(occ_volume(s) for s in solids)
+    for w, g, r in zip(want, got, sorted(regions, key=lambda r: r["loft_volume"])):
+        assert abs(g - w) <= 1e-6 * w + r["cad_max_deviation_mm"] * 1e3, f"model.step: {g} vs {w}"
