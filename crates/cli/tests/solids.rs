@@ -262,7 +262,9 @@ fn wall_equals_the_layered_wall_of_the_same_stations() {
 
 /// Two crossing solids (parallel tubes 3 mm apart, the second longer, so no caps are
 /// coplanar): intersection, both differences and the union obey inclusion-exclusion, every
-/// region is valid, and the interfaces carry the interface tags.
+/// region is valid, and the interfaces carry the interface tags and conform. At several segment
+/// counts: at 80 and 96 an edge of b's tube crosses a's cap plane on a cap edge, and the
+/// booleans once rounded that point differently in `a & b` and `b - a`.
 #[test]
 fn crossing_solids_obey_inclusion_exclusion() {
     let tube = |x: f64, z0: f64, z1: f64, r: f64| {
@@ -278,24 +280,29 @@ fn crossing_solids_obey_inclusion_exclusion() {
         &serde_json::json!({"solids": solids, "regions": {"lumen": "a & b", "ilt": "a - b", "wall": "b-a"}}),
     );
     let union = write_config("union", &serde_json::json!({"solids": solids, "regions": {"lumen": "(a + b)"}}));
-    let out = temp("crossing");
-    // 112 segments, as every edge length used to get: at the 80 that 1.5 mm now gives, the
-    // b - a boolean's lumen wall does not conform to a & b's (the same with the earlier binary
-    // and --segments 80; a csg matter, reported).
-    let report = run_ok(&split, &["--formats", "obj", "--edge-length", "1.5", "--segments", "112"], &out);
+    for segments in ["64", "80", "96", "112"] {
+        crossing_at(&split, &union, segments);
+    }
+}
+
+/// One segment count of `crossing_solids_obey_inclusion_exclusion`.
+fn crossing_at(split: &Path, union: &Path, segments: &str) {
+    let out = temp(&format!("crossing-{segments}"));
+    let flags = ["--formats", "obj", "--edge-length", "1.5", "--segments", segments];
+    let report = run_ok(split, &flags, &out);
     let meshes = check_regions(&report, &out);
     let vol = |n: &str| region(&report, n)["volume"].as_f64().unwrap();
     let solid = |n: &str| {
         report["solids"].as_array().unwrap().iter().find(|s| s["name"] == n).unwrap()["volume"].as_f64().unwrap()
     };
-    assert!(rel(vol("lumen") + vol("ilt"), solid("a")) < 1e-9);
-    assert!(rel(vol("lumen") + vol("wall"), solid("b")) < 1e-9);
+    assert!(rel(vol("lumen") + vol("ilt"), solid("a")) < 1e-9, "{segments} segments");
+    assert!(rel(vol("lumen") + vol("wall"), solid("b")) < 1e-9, "{segments} segments");
     use FaceTag::*;
     let t: Vec<BTreeSet<FaceTag>> = meshes.iter().map(|(_, m)| tags(m)).collect();
     // The intersection is bounded by both tubes and by a's caps, and all of it touches another
     // region: a's tube against b - a, b's tube against a - b, and a's caps against b - a, which
     // goes on beyond them because b is longer. So it is all lumen wall, with no inlet.
-    assert_eq!(t[0], BTreeSet::from([LumenWall]));
+    assert_eq!(t[0], BTreeSet::from([LumenWall]), "{segments} segments");
     // a - b and b - a touch only along the curve where the tubes cross, so neither has an
     // ilt | wall interface; each is bounded by its own solid (outer wall) and the lumen.
     assert_eq!(t[1], BTreeSet::from([LumenWall, OuterWall, Inlet(Region::Ilt), Outlet(Region::Ilt)]));
@@ -303,15 +310,15 @@ fn crossing_solids_obey_inclusion_exclusion() {
     // Both interfaces are conforming: lumen | ilt shares the a & b / a - b boolean, lumen | wall
     // the b - a one, whose pieces of a's surface are those of a & b.
     let lw = |r: usize, flip: bool| oriented(&meshes[r].1, LumenWall, flip);
-    assert!(lw(0, false).is_subset(&lw(1, true).union(&lw(2, true)).cloned().collect()));
+    assert!(lw(0, false).is_subset(&lw(1, true).union(&lw(2, true)).cloned().collect()), "{segments} segments");
     for f in report["interfaces"].as_array().unwrap() {
-        assert_eq!(f["conforming"], true, "{f}");
+        assert_eq!(f["conforming"], true, "{segments} segments: {f}");
     }
-    let out2 = temp("union");
-    let u = run_ok(&union, &["--formats", "obj", "--edge-length", "1.5", "--segments", "112"], &out2);
+    let out2 = temp(&format!("union-{segments}"));
+    let u = run_ok(union, &flags, &out2);
     check_regions(&u, &out2);
     let vu = region(&u, "lumen")["volume"].as_f64().unwrap();
-    assert!(rel(vu, solid("a") + solid("b") - vol("lumen")) < 1e-9);
+    assert!(rel(vu, solid("a") + solid("b") - vol("lumen")) < 1e-9, "{segments} segments");
     assert_eq!(region(&u, "lumen")["evaluated_as"], "(a + b)");
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&out2);

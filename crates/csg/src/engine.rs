@@ -54,7 +54,13 @@ fn construct(k: &Key, a: &Prepared, b: &Prepared) -> DVec3 {
         (KIND_E, KIND_E) => {
             let (p, q) = edge(a, index(k.0));
             let (r, s) = edge(b, index(k.1));
-            edge_edge(p, q, r, s)
+            // Interpolated along the edge `along` picks, whichever input it is of, so that
+            // A op B and B op' A build the very same point (a & b and b - a share a's pieces).
+            if along((p, q), (r, s)) {
+                edge_edge(p, q, r, s)
+            } else {
+                edge_edge(r, s, p, q)
+            }
         }
         _ => unreachable!("two triangles' interiors never name a point"),
     }
@@ -67,6 +73,19 @@ fn edge_plane(p: DVec3, q: DVec3, t: &TriGeom) -> DVec3 {
     let dq = orient3_value(t.p[0], t.p[1], t.p[2], q);
     let s = (dp / (dp - dq)).clamp(0.0, 1.0);
     p + (q - p) * s
+}
+
+/// Whether the crossing of two coplanar edges is interpolated along the first: along the
+/// shorter one (the point's rounding error grows with the length it is interpolated over),
+/// ties by the edges' exact coordinates. Only the two edges decide, not which input each is
+/// of, so swapping the operands of a boolean gives the same bits.
+fn along(e: (DVec3, DVec3), f: (DVec3, DVec3)) -> bool {
+    let (le, lf) = ((e.1 - e.0).length_squared(), (f.1 - f.0).length_squared());
+    if le != lf {
+        return le < lf;
+    }
+    let bits = |(p, q): (DVec3, DVec3)| [p, q].map(|x| x.to_array().map(|c| (c + 0.0).to_bits()));
+    bits(e) <= bits(f)
 }
 
 /// Where segment `p q` crosses the coplanar segment `r s`, in the projection that keeps their

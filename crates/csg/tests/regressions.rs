@@ -129,3 +129,43 @@ fn regression_rotated_boxes_sharing_a_corner_and_faces() {
 fn regression_rotated_box_touching_a_face_from_outside() {
     rotated_boxes(v(0., 0., 0.), v(3., 2., 2.), v(1., 2., 1.), v(2., 3., 2.), "seed 525");
 }
+
+/// The sorted exact corners of every triangle of `out` that is a piece of input `input`.
+fn pieces_of(out: &csg::Boolean, input: u8) -> Vec<[[u64; 3]; 3]> {
+    let m = &out.mesh;
+    let mut k: Vec<[[u64; 3]; 3]> = (0..m.triangles.len())
+        .filter(|&t| out.provenance[t].input == input)
+        .map(|t| {
+            let mut c = m.triangles[t].map(|u| m.positions[u as usize].to_array().map(|x| (x + 0.0).to_bits()));
+            c.sort_unstable();
+            c
+        })
+        .collect();
+    k.sort_unstable();
+    k
+}
+
+/// The sections' crossing tubes at 80 segments: an edge of one tube crossed the other's cap
+/// plane on a cap edge, an edge x edge point. Its coordinates were interpolated along A's
+/// edge, so `a & b` (along a's cap edge) and `b - a` (along b's tube edge) rounded it apart and
+/// the lumen | wall interface did not conform. Here an edge of the tetrahedron, in the plane
+/// x = y, crosses the box's top face on its diagonal (0, 0, 1)-(1, 1, 1): both booleans must
+/// cut the box into the very same pieces, whichever operand it is.
+#[test]
+fn regression_edge_edge_point_does_not_depend_on_operand_order() {
+    let a = cuboid(v(0., 0., 0.), v(1., 1., 1.), 1);
+    let b = tetra([[0.1, 0.1, 0.3], [0.7, 0.7, 1.9], [0.9, 0.2, 0.4], [0.2, 0.8, 0.5]]);
+    let and = boolean(&a, &b, Op::Intersection).unwrap();
+    let minus = boolean(&b, &a, Op::Difference).unwrap();
+    check_output(&and, &a, &b, "a & b");
+    check_output(&minus, &b, &a, "b - a");
+    // The diagonal is cut twice: where the edge crosses it (edge x edge) and where it leaves the
+    // tetrahedron through a face (edge x face).
+    let on_diagonal = and.mesh.positions.iter().filter(|p| p.z == 1.0 && p.x == p.y && p.x > 0.0 && p.x < 1.0);
+    assert_eq!(on_diagonal.count(), 2, "two constructed points on the diagonal");
+    let (from_and, from_minus) = (pieces_of(&and, 0), pieces_of(&minus, 1));
+    assert!(!from_and.is_empty());
+    assert_eq!(from_and, from_minus, "a's pieces inside b differ between a & b and b - a");
+    all_ops(&a, &b, "edge x edge, a op b");
+    all_ops(&b, &a, "edge x edge, b op a");
+}
