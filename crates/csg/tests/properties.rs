@@ -175,6 +175,45 @@ fn fuzz_grid_tetrahedra_moved_together_keep_volumes() {
     });
 }
 
+/// Whether some face of `a` and some face of `b` lie in one plane (exactly): where they overlap
+/// the booleans keep one input's piece, so the operands' pieces legitimately differ there.
+fn any_coplanar_faces(a: &aneumesh_core::TriMesh, b: &aneumesh_core::TriMesh) -> bool {
+    let corners = |m: &aneumesh_core::TriMesh, t: &[u32; 3]| t.map(|v| m.positions[v as usize]);
+    a.triangles.iter().any(|ta| {
+        let p = corners(a, ta);
+        b.triangles.iter().any(|tb| corners(b, tb).iter().all(|&q| csg::orient3(p[0], p[1], p[2], q) == 0))
+    })
+}
+
+/// A's pieces inside B are the same triangles in A & B and in B - A (the sections' `a & b`
+/// and `b - a` regions share them as their interface), so no step may depend on which operand
+/// a triangle belongs to. Grid tetrahedra meet edge on edge all the time, at crossings no f64
+/// holds; pairs with coplanar faces are left out (there one input's coincident piece is kept).
+#[test]
+fn operand_order_does_not_change_the_pieces() {
+    for_seeds(400, 7000, |seed| {
+        let mut rng = Rng(seed * 0x9E37_79B9_7F4A_7C15 + 17);
+        let (a, b) = (grid_tetra(&mut rng), grid_tetra(&mut rng));
+        if any_coplanar_faces(&a, &b) {
+            return;
+        }
+        let (r, s) = (rng.rotation(), DVec3::new(rng.unit(), rng.unit(), rng.unit()) * 20.0);
+        for (a, b) in [(a.clone(), b.clone()), (transformed(&a, r, s), transformed(&b, r, s))] {
+            let and = boolean(&a, &b, Op::Intersection).unwrap();
+            let minus = boolean(&b, &a, Op::Difference).unwrap();
+            assert_eq!(pieces_of(&and, 0), pieces_of(&minus, 1), "seed {seed}: a's pieces in a & b and b - a");
+            let swapped = boolean(&b, &a, Op::Intersection).unwrap();
+            assert_eq!(pieces_of(&and, 0), pieces_of(&swapped, 1), "seed {seed}: a's pieces in a & b and b & a");
+        }
+    });
+    let mut checked = 0;
+    for seed in 7000..7400 {
+        let mut rng = Rng(seed * 0x9E37_79B9_7F4A_7C15 + 17);
+        checked += usize::from(!any_coplanar_faces(&grid_tetra(&mut rng), &grid_tetra(&mut rng)));
+    }
+    assert!(checked >= 100, "only {checked} of 400 pairs without coplanar faces");
+}
+
 #[test]
 fn same_output_on_one_and_two_threads() {
     let a = tube(48, 12, 5.0, -15.0, 15.0, 1);

@@ -130,21 +130,6 @@ fn regression_rotated_box_touching_a_face_from_outside() {
     rotated_boxes(v(0., 0., 0.), v(3., 2., 2.), v(1., 2., 1.), v(2., 3., 2.), "seed 525");
 }
 
-/// The sorted exact corners of every triangle of `out` that is a piece of input `input`.
-fn pieces_of(out: &csg::Boolean, input: u8) -> Vec<[[u64; 3]; 3]> {
-    let m = &out.mesh;
-    let mut k: Vec<[[u64; 3]; 3]> = (0..m.triangles.len())
-        .filter(|&t| out.provenance[t].input == input)
-        .map(|t| {
-            let mut c = m.triangles[t].map(|u| m.positions[u as usize].to_array().map(|x| (x + 0.0).to_bits()));
-            c.sort_unstable();
-            c
-        })
-        .collect();
-    k.sort_unstable();
-    k
-}
-
 /// The sections' crossing tubes at 80 segments: an edge of one tube crossed the other's cap
 /// plane on a cap edge, an edge x edge point. Its coordinates were interpolated along A's
 /// edge, so `a & b` (along a's cap edge) and `b - a` (along b's tube edge) rounded it apart and

@@ -72,3 +72,18 @@ pub fn all_ops(a: &TriMesh, b: &TriMesh, what: &str) -> (f64, f64, f64) {
 pub fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)
 }
+
+/// The sorted exact corners of every triangle of `out` that is a piece of input `input`.
+pub fn pieces_of(out: &Boolean, input: u8) -> Vec<[[u64; 3]; 3]> {
+    let m = &out.mesh;
+    let mut k: Vec<[[u64; 3]; 3]> = (0..m.triangles.len())
+        .filter(|&t| out.provenance[t].input == input)
+        .map(|t| {
+            let mut c = m.triangles[t].map(|u| m.positions[u as usize].to_array().map(|x| (x + 0.0).to_bits()));
+            c.sort_unstable();
+            c
+        })
+        .collect();
+    k.sort_unstable();
+    k
+}
