@@ -16,7 +16,7 @@
 //!    other's cap edges), so the lumen solid's surface inside `outer - lumen` is not the lumen
 //!    solid's own surface at the caps. A region whose surface is subtracted elsewhere is
 //!    therefore evaluated through the same boolean (`lumen` as `outer & lumen`), and kept so
-//!    only if that leaves its volume unchanged.
+//!    only if that leaves its volume unchanged (and the booleans can evaluate it at all).
 //! 4. Evaluate the regions (each distinct subexpression once), refuse empty ones, check each
 //!    result closed and oriented, and refuse two regions that overlap (their intersection has
 //!    volume), naming both.
@@ -339,10 +339,13 @@ fn resolve(
         if let Expr::Apply(left, _, _) = resolve(x, exprs, eval, fields, done, visiting)? {
             let candidate = exprs[y].with_base(Expr::Apply(left, Op::Intersection, Box::new(base.clone())));
             let want = eval.eval(&exprs[y], &fields[y])?.signed_volume();
-            let got = eval.eval(&candidate, &fields[y])?.signed_volume();
+            // A rewrite the booleans refuse (a robustness failure on its nearly coincident
+            // surfaces) is only a conformity that cannot be had: the region stays as written,
+            // and an interface that then does not conform is reported by `tag_regions`.
+            let got = eval.eval(&candidate, &fields[y]).map(|m| m.signed_volume());
             // Only where Q lies inside P is the rewrite the same solid; elsewhere (a lumen that
             // pokes out of its wall) the region stays as the user wrote it.
-            if (got - want).abs() <= SAME_SOLID_VOLUME * want.abs() {
+            if got.is_ok_and(|got| (got - want).abs() <= SAME_SOLID_VOLUME * want.abs()) {
                 result = (candidate, true);
             }
         }

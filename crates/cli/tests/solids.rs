@@ -264,7 +264,9 @@ fn wall_equals_the_layered_wall_of_the_same_stations() {
 /// coplanar): intersection, both differences and the union obey inclusion-exclusion, every
 /// region is valid, and the interfaces carry the interface tags and conform. At several segment
 /// counts: at 80 and 96 an edge of b's tube crosses a's cap plane on a cap edge, and the
-/// booleans once rounded that point differently in `a & b` and `b - a`.
+/// booleans once rounded that point differently in `a & b` and `b - a`; at 36 and 136 the
+/// conforming rewrite of a - b or b - a is refused by the booleans (a robustness failure), and
+/// the region is kept as written instead of failing the run.
 #[test]
 fn crossing_solids_obey_inclusion_exclusion() {
     let tube = |x: f64, z0: f64, z1: f64, r: f64| {
@@ -280,7 +282,7 @@ fn crossing_solids_obey_inclusion_exclusion() {
         &serde_json::json!({"solids": solids, "regions": {"lumen": "a & b", "ilt": "a - b", "wall": "b-a"}}),
     );
     let union = write_config("union", &serde_json::json!({"solids": solids, "regions": {"lumen": "(a + b)"}}));
-    for segments in ["64", "80", "96", "112"] {
+    for segments in ["36", "64", "80", "96", "112", "136"] {
         crossing_at(&split, &union, segments);
     }
 }
