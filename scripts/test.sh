@@ -44,31 +44,26 @@ cargo build --release -p aneumesh-cli
 step "cargo test --workspace --release"
 cargo test --workspace --release
 
-step "CalculiX (ccx) for tests/validate/test_ccx.py"
-if ! command -v ccx >/dev/null 2>&1; then
+# A solver the validators run, installed with apt-get when its command is missing.
+need() {
+    local cmd="$1" pkg="$2" sudo=""
+    command -v "$cmd" >/dev/null 2>&1 && return 0
     if command -v apt-get >/dev/null 2>&1; then
-        sudo=""
         if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
         export DEBIAN_FRONTEND=noninteractive
-        $sudo apt-get install -y -qq calculix-ccx >/dev/null 2>&1 \
-            || { $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq calculix-ccx >/dev/null; }
+        $sudo apt-get install -y -qq "$pkg" >/dev/null 2>&1 \
+            || { $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq "$pkg" >/dev/null; }
     fi
-    command -v ccx >/dev/null 2>&1 || { echo "ccx not found and calculix-ccx could not be installed" >&2; exit 1; }
-fi
+    command -v "$cmd" >/dev/null 2>&1 || { echo "$cmd not found and $pkg could not be installed" >&2; exit 1; }
+}
+
+step "CalculiX (ccx) for tests/validate/test_ccx.py"
+need ccx calculix-ccx
 
 # Debian's openfoam (v1912) puts checkMesh and the other utilities in /usr/bin; they find their
 # etc/controlDict through WM_PROJECT_DIR (/usr/share/openfoam), which test_foam.py sets.
 step "OpenFOAM (checkMesh) for tests/validate/test_foam.py"
-if ! command -v checkMesh >/dev/null 2>&1; then
-    if command -v apt-get >/dev/null 2>&1; then
-        sudo=""
-        if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
-        export DEBIAN_FRONTEND=noninteractive
-        $sudo apt-get install -y -qq openfoam >/dev/null 2>&1 \
-            || { $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq openfoam >/dev/null; }
-    fi
-    command -v checkMesh >/dev/null 2>&1 || { echo "checkMesh not found and openfoam could not be installed" >&2; exit 1; }
-fi
+need checkMesh openfoam
 
 step "validation suite (tests/validate)"
 export ANEUMESH_BIN="$root/target/release/aneumesh"

@@ -86,6 +86,23 @@ def deck(nodes, nsets, elsets) -> str:
     return "\n".join(lines) + "\n"
 
 
+def hoop_errors(stresses, elems, nodes) -> list:
+    """Relative errors of each mid-length element's mean hoop stress against Lame's (elements
+    within 3 mm of the middle, away from the constrained ends)."""
+    errors = []
+    for e, s in stresses.items():
+        etype, conn = elems[e]
+        c = np.mean([nodes[i] for i in conn[:CORNERS[etype]]], axis=0)
+        if abs(c[2] - LENGTH / 2) > 3.0:
+            continue
+        sxx, syy, _, sxy, _, _ = np.mean(s, axis=0)
+        r = float(np.hypot(c[0], c[1]))
+        ct, st = c[0] / r, c[1] / r
+        hoop = sxx * st * st + syy * ct * ct - 2.0 * sxy * st * ct
+        errors.append(abs(hoop / lame_hoop(r) - 1.0))
+    return errors
+
+
 def read_dat_stresses(path: Path) -> dict:
     """{element: [6 stress components per integration point]} from *EL PRINT S."""
     out: dict = {}
@@ -117,17 +134,7 @@ def test_ccx_hoop_stress_is_lame(tmp_path, volume):
     assert proc.returncode == 0 and "*ERROR" not in proc.stdout, proc.stdout[-3000:]
     stresses = read_dat_stresses(out / "job.dat")
     assert set(stresses) == set(elsets["wall"]), "stresses of every wall element"
-    errors = []
-    for e, s in stresses.items():
-        etype, conn = elems[e]
-        c = np.mean([nodes[i] for i in conn[:CORNERS[etype]]], axis=0)
-        if abs(c[2] - LENGTH / 2) > 3.0:
-            continue
-        sxx, syy, _, sxy, _, _ = np.mean(s, axis=0)
-        r = float(np.hypot(c[0], c[1]))
-        ct, st = c[0] / r, c[1] / r
-        hoop = sxx * st * st + syy * ct * ct - 2.0 * sxy * st * ct
-        errors.append(abs(hoop / lame_hoop(r) - 1.0))
+    errors = hoop_errors(stresses, elems, nodes)
     assert len(errors) > 50
     worst = max(errors)
     print(f"{volume}: {len(errors)} mid-length wall elements, hoop stress within "

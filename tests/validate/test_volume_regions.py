@@ -14,7 +14,7 @@ import subprocess
 import numpy as np
 
 from conftest import run, run_ok
-from test_ccx import CORNERS, LENGTH, A, deck, lame_hoop, read_dat_stresses, read_mesh
+from test_ccx import LENGTH, A, deck, hoop_errors, read_dat_stresses, read_mesh
 
 CYLINDER = ["idealized", "--length", LENGTH, "--radius-nondilated", A, "--radius-dilated", A,
             "--x-shift", 0, "--regions", "wall", "--segments", 32, "--edge-length", 1.0]
@@ -38,16 +38,7 @@ def test_solid_only_inp_runs_in_ccx(tmp_path):
     assert proc.returncode == 0 and "*ERROR" not in proc.stdout, proc.stdout[-3000:]
     stresses = read_dat_stresses(out / "job.dat")
     assert set(stresses) == set(elsets["wall"])
-    errors = []
-    for e, s in stresses.items():
-        etype, conn = elems[e]
-        c = np.mean([nodes[i] for i in conn[:CORNERS[etype]]], axis=0)
-        if abs(c[2] - LENGTH / 2) > 3.0:
-            continue
-        sxx, syy, _, sxy, _, _ = np.mean(s, axis=0)
-        r = float(np.hypot(c[0], c[1]))
-        ct, st = c[0] / r, c[1] / r
-        errors.append(abs((sxx * st * st + syy * ct * ct - 2.0 * sxy * st * ct) / lame_hoop(r) - 1.0))
+    errors = hoop_errors(stresses, elems, nodes)
     print(f"solid-only tet10: {len(errors)} mid-length wall elements, hoop stress within "
           f"{100 * max(errors):.3f}% of Lame (mean {100 * np.mean(errors):.3f}%)")
     assert len(errors) > 50 and max(errors) < 0.03, f"hoop stress {100 * max(errors):.2f}% off Lame's"
