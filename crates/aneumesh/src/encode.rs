@@ -12,10 +12,14 @@ use crate::pipeline::face_name;
 use crate::request::{Format, Options};
 use crate::{Error, Result};
 use aneumesh_core::{TriMesh, VolumeMesh};
-use aneumesh_io::volume::{Names, VolumeError};
+use aneumesh_io::volume::{FaceOwner, Names, VolumeError};
 use aneumesh_io::{OutputSet, Surface, SurfaceError};
 use rayon::prelude::*;
+use std::sync::{Arc, OnceLock};
 use sweep::cases::RegionSet;
+
+/// The mesh check's verdict: every tagged face's owner, or what is wrong.
+type Owners = std::result::Result<Vec<FaceOwner>, VolumeError>;
 
 /// The files one job makes, each with its name, in the order they are to be added.
 pub(crate) type Files = Vec<(String, Vec<u8>)>;
@@ -83,10 +87,15 @@ pub(crate) fn surface_jobs<'a>(
 
 /// The volume mesh in each volume format of `formats`, a job per writer, after a first job
 /// that checks the mesher's output, so a bug shows as an error naming the problem.
+///
+/// The check finds every tagged face's owner cell, which the face VTPs need too: whichever of
+/// the two jobs runs first finds them, once, and the other waits for them (a pure function
+/// of the mesh, so the files are the same either way).
 pub(crate) fn volume_jobs<'a>(vm: &'a VolumeMesh, set: RegionSet, formats: &[Format], o: &'a Options) -> Vec<Job<'a>> {
+    let owners: Arc<OnceLock<Owners>> = Arc::new(OnceLock::new());
+    let first = owners.clone();
     let mut jobs: Vec<Job> = vec![Box::new(move || {
-        with_names(set, |names| aneumesh_io::volume::validate(vm, names))
-            .map_err(|e| Error::Geometry(format!("volume mesh: {e}")))?;
+        validated(&first, vm, set).as_ref().map_err(|e| Error::Geometry(format!("volume mesh: {e}")))?;
         Ok(Vec::new())
     })];
     let mut seen = Vec::new();
@@ -106,8 +115,13 @@ pub(crate) fn volume_jobs<'a>(vm: &'a VolumeMesh, set: RegionSet, formats: &[For
                 jobs.push(one("mesh.vtu", set, move |_| {
                     aneumesh_io::volume::vtu(vm, o.binary).map(String::into_bytes)
                 }));
+                let owners = owners.clone();
                 jobs.push(Box::new(move || {
-                    let faces = aneumesh_io::volume::face_vtps(vm, o.binary).map_err(|e| writing("mesh_*.vtp")(&e))?;
+                    let faces = validated(&owners, vm, set)
+                        .as_ref()
+                        .map_err(|e| e.clone())
+                        .and_then(|owners| aneumesh_io::volume::face_vtps_with(vm, owners, o.binary))
+                        .map_err(|e| writing("mesh_*.vtp")(&e))?;
                     Ok(faces
                         .into_iter()
                         .map(|(id, text)| (format!("mesh_{}.vtp", face_name(id)), text.into_bytes()))
@@ -135,6 +149,11 @@ fn one<'a>(
         let bytes = with_names(set, write).map_err(|e| writing(file)(&e))?;
         Ok(vec![(file.to_string(), bytes)])
     })
+}
+
+/// The mesh check's verdict, found by the first job to ask.
+fn validated<'c>(cell: &'c OnceLock<Owners>, vm: &VolumeMesh, set: RegionSet) -> &'c Owners {
+    cell.get_or_init(|| with_names(set, |names| aneumesh_io::volume::validate_owners(vm, names)))
 }
 
 fn with_names<T>(set: RegionSet, f: impl FnOnce(&Names) -> T) -> T {

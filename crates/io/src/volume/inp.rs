@@ -104,8 +104,11 @@ pub fn inp(m: &VolumeMesh, names: &Names, hex: InpHexType) -> Result<String, Vol
 
     let mut groups: BTreeSet<(u32, CellKind)> = BTreeSet::new();
     for b in &m.cells {
-        for &id in &b.region {
-            groups.insert((id, b.kind));
+        // Ids come in long runs, so a set update per run, not per cell.
+        for (i, &id) in b.region.iter().enumerate() {
+            if i == 0 || b.region[i - 1] != id {
+                groups.insert((id, b.kind));
+            }
         }
     }
     let starts = block_starts(m);

@@ -47,7 +47,7 @@ pub use foam::{foam, patch_type, FoamError, FOAM_FILES};
 pub use inp::{inp, InpHexType};
 pub use msh::{msh22, msh41};
 pub use owner::{cell_faces, face_owners, FaceOwner};
-pub use vtk::{face_vtp, face_vtps, vtk_volume, vtu};
+pub use vtk::{face_vtp, face_vtps, face_vtps_with, vtk_volume, vtu};
 
 /// Names of region ids (Gmsh physical volumes, Abaqus `ELSET`s) and face tag ids (physical
 /// surfaces, `*SURFACE`s). [`Names::STANDARD`] uses the names of [`Region`] and
@@ -133,6 +133,10 @@ pub enum VolumeError {
     /// How to fix: keep face ids below the offset (the standard tags are at most
     /// [`aneumesh_core::MAX_FACE_ID`]).
     GmshPhysicalId { region: u32, physical: u64 },
+    /// [`face_vtps_with`] got owners that are not one per tagged face of the mesh.
+    ///
+    /// How to fix: pass the owners [`validate_owners`] found for the same mesh.
+    OwnerCount { owners: usize, faces: usize },
 }
 
 impl fmt::Display for VolumeError {
@@ -193,6 +197,10 @@ impl fmt::Display for VolumeError {
                 f,
                 "face {face} (face id {face_id}) points into cell {cell} and no cell lies on its other side; reverse its corner order so that it points out of the mesh"
             ),
+            VolumeError::OwnerCount { owners, faces } => write!(
+                f,
+                "{owners} face owners were given for a mesh with {faces} tagged faces; pass the owners found for this mesh"
+            ),
             VolumeError::GmshPhysicalId { region, physical } => write!(
                 f,
                 "region {region}'s Gmsh physical volume id {physical} equals a face id or exceeds Int32; face ids must stay below {}",
@@ -207,9 +215,15 @@ impl std::error::Error for VolumeError {}
 /// Checks everything the writers rely on: the structural checks every writer makes, the
 /// names, and that every face has an owner cell (which [`face_vtp`] and [`inp`] need).
 pub fn validate(m: &VolumeMesh, names: &Names) -> Result<(), VolumeError> {
+    validate_owners(m, names).map(|_| ())
+}
+
+/// [`validate`], returning the owner of every tagged face in global face order (for
+/// [`face_vtps_with`]).
+pub fn validate_owners(m: &VolumeMesh, names: &Names) -> Result<Vec<FaceOwner>, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    owner::owners_unchecked(m).map(|_| ())
+    owner::owners_unchecked(m)
 }
 
 /// Block lengths, node indices, coordinates, ids and sizes; everything but names and owners.
@@ -226,6 +240,10 @@ pub(crate) fn check_structure(m: &VolumeMesh) -> Result<(), VolumeError> {
         let expected = b.kind.nodes() * b.region.len();
         if b.conn.len() != expected {
             return Err(VolumeError::CellConnLength { block, conn: b.conn.len(), expected });
+        }
+        if block_is_valid(&b.conn, &b.region, n) {
+            cell += b.region.len(); // the common case, in one vectorized pass
+            continue;
         }
         for (c, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
             if let Some(&node) = c.iter().find(|&&v| v as usize >= n) {
@@ -266,6 +284,15 @@ pub(crate) fn check_structure(m: &VolumeMesh) -> Result<(), VolumeError> {
         return Err(VolumeError::TooLarge { what: "cells and faces", count: cell + face });
     }
     Ok(())
+}
+
+/// Whether every node index of a block is below `n` and every id is a valid region or face id:
+/// min and max folds the compiler vectorizes, where the per-cell search that names the first
+/// defect costs a branch per value.
+fn block_is_valid(conn: &[u32], ids: &[u32], n: usize) -> bool {
+    let max_node = conn.iter().fold(0, |a, &v| a.max(v));
+    let (lo, hi) = ids.iter().fold((u32::MAX, 0), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    (conn.is_empty() || (max_node as usize) < n) && (ids.is_empty() || (lo > 0 && hi <= i32::MAX as u32))
 }
 
 /// A name every target format accepts as it is: Abaqus labels (at most 80 characters, starting

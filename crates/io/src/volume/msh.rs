@@ -7,7 +7,8 @@
 //! `gmshToFoam`, keep them apart; see [`aneumesh_core::tags`]), each named by [`Names`]. Interface faces (the lumen wall, layer
 //! interfaces) are written as surface elements like boundary faces; they lie inside the mesh.
 
-use super::{block_starts, cell_faces, check_names, check_structure, corner_count, gmsh_order, Names, VolumeError};
+use super::owner::{for_each_match, Anchored, Corners};
+use super::{block_starts, check_names, check_structure, corner_count, gmsh_order, Names, VolumeError};
 use crate::num::{push_f64, push_int};
 use aneumesh_core::{CellKind, FaceKind, VolumeMesh, GMSH_VOLUME_OFFSET};
 use glam::DVec3;
@@ -461,86 +462,59 @@ fn topology(m: &VolumeMesh) -> Topology {
             node_entity[v as usize].get_or_insert((1, c as u32 + 1));
         }
     }
-    let mut lowest: Vec<Option<Entity>> = vec![None; n];
+    // The lowest (dimension, id) of the faces and cells using each node, packed into a `u64`
+    // so that a plain `min` (which the compiler keeps branch-free) picks a face over a cell.
+    let pack = |dim: u64, id: u32| dim << 32 | id as u64;
+    let mut lowest: Vec<u64> = vec![u64::MAX; n];
     for b in &m.faces {
         for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
             for &v in f {
-                let e = &mut lowest[v as usize];
-                if !matches!(*e, Some((_, t)) if t <= id) {
-                    *e = Some((2, id));
-                }
+                lowest[v as usize] = lowest[v as usize].min(pack(2, id));
             }
         }
     }
     for b in &m.cells {
         for (c, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
             for &v in c {
-                let e = &mut lowest[v as usize];
-                if !matches!(*e, Some((d, t)) if d == 2 || t <= id) {
-                    *e = Some((3, id));
-                }
+                lowest[v as usize] = lowest[v as usize].min(pack(3, id));
             }
         }
     }
+    let lowest = lowest.iter().map(|&x| (x != u64::MAX).then_some(((x >> 32) as i32, x as u32)));
     // check_structure guarantees a cell, hence a region.
     let fallback = (3, regions[0]);
-    let node_entity: Vec<Entity> = node_entity.iter().zip(&lowest).map(|(e, l)| e.or(*l).unwrap_or(fallback)).collect();
+    let node_entity: Vec<Entity> = node_entity.iter().zip(lowest).map(|(e, l)| e.or(l).unwrap_or(fallback)).collect();
 
     Topology { points, curves, surface_curves, volume_surfaces: volume_surfaces(m, &faces, &regions), node_entity }
 }
 
 /// The signed bounding surfaces of each region: every cell face that is a tagged face adds
 /// the face id to the cell's region, +1 if the face has the cell's orientation (its normal
-/// points out of the cell), -1 if reversed; the first cell in global order decides a sign.
+/// points out of the cell), -1 if not; the first match decides a sign, in the order of (cell in
+/// global order, local face, the face's corners, face id).
 fn volume_surfaces(m: &VolumeMesh, faces: &[u32], regions: &[u32]) -> Vec<Vec<i32>> {
-    // Tagged faces by sorted corners, with their own corners and id.
-    let mut keyed: Vec<([u32; 4], [u32; 4], u32)> = Vec::with_capacity(m.face_count());
-    let mut on_face = vec![false; m.nodes.len()];
-    for b in &m.faces {
-        let k = corner_count(b.kind);
-        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
-            let mut c = [NO_NODE; 4];
-            c[..k].copy_from_slice(&f[..k]);
-            let mut s = c;
-            s.sort_unstable();
-            keyed.push((s, c, id));
-            for &v in &f[..k] {
-                on_face[v as usize] = true;
-            }
+    let a = Anchored::new(m);
+    // The first match of each (region, face id), by index into both id lists.
+    type First = (u32, u8, Corners, i32);
+    let mut first: Vec<Option<First>> = vec![None; regions.len() * faces.len()];
+    let index = |ids: &[u32], id: u32| ids.binary_search(&id).unwrap_or(0); // every id is listed
+    let face_index: Vec<usize> = a.face_ids.iter().map(|&id| index(faces, id)).collect();
+    let mut last_region = (u32::MAX, 0);
+    for_each_match(m, &a, |x| {
+        if last_region.0 != x.region {
+            last_region = (x.region, index(regions, x.region));
         }
-    }
-    keyed.sort_unstable();
-    let mut signs: BTreeMap<(u32, u32), i32> = BTreeMap::new();
-    for b in &m.cells {
-        let local = cell_faces(b.kind);
-        for (cell, &region) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
-            for lf in local {
-                if !lf.iter().all(|&i| on_face[cell[i] as usize]) {
-                    continue;
-                }
-                let mut c = [NO_NODE; 4];
-                for (slot, &i) in c.iter_mut().zip(lf.iter()) {
-                    *slot = cell[i];
-                }
-                let mut s = c;
-                s.sort_unstable();
-                let from = keyed.partition_point(|x| x.0 < s);
-                for &(_, own, id) in keyed[from..].iter().take_while(|x| x.0 == s) {
-                    let k = lf.len();
-                    let p = (0..k).position(|i| own[i] == c[0]).unwrap_or(0);
-                    let same = (0..k).all(|i| own[(p + i) % k] == c[i]);
-                    signs.entry((region, id)).or_insert(if same { 1 } else { -1 });
-                }
-            }
+        let f = x.face as usize;
+        let key = (x.cell, x.side, a.corners[f], if x.orient == Some(true) { 1 } else { -1 });
+        let slot = &mut first[last_region.1 * faces.len() + face_index[f]];
+        if slot.is_none_or(|s| (s.0, s.1, s.2) > (key.0, key.1, key.2)) {
+            *slot = Some(key);
         }
-    }
-    let mut out: Vec<Vec<i32>> = vec![Vec::new(); regions.len()];
-    for (&(region, id), &sign) in &signs {
-        if let (Ok(r), Ok(_)) = (regions.binary_search(&region), faces.binary_search(&id)) {
-            out[r].push(sign * id as i32);
-        }
-    }
-    out
+    });
+    let row = |r: usize| &first[r * faces.len()..(r + 1) * faces.len()];
+    (0..regions.len())
+        .map(|r| row(r).iter().zip(faces).filter_map(|(s, &id)| s.map(|s| s.3 * id as i32)).collect())
+        .collect()
 }
 
 /// `$Entities` of MSH 4.1: the points, curves, surfaces and volumes of [`Topology`], each with
@@ -616,16 +590,39 @@ fn entities41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
 }
 
 /// The nodes of each entity of `t.node_entity`: (entity, node) pairs sorted by entity
-/// (points, curves, surfaces, volumes, as Gmsh orders its blocks), then node.
-fn classify_nodes(t: &Topology) -> Vec<(Entity, u32)> {
-    let mut by_entity: Vec<(Entity, u32)> = t.node_entity.iter().enumerate().map(|(v, &e)| (e, v as u32)).collect();
-    by_entity.sort_unstable();
+/// (points, curves, surfaces, volumes, as Gmsh orders its blocks), then node. A counting sort
+/// by the entity's rank among every entity the topology has, in linear time.
+fn classify_nodes(m: &VolumeMesh, t: &Topology) -> Vec<(Entity, u32)> {
+    let (faces, regions) = (m.face_ids(), m.region_ids());
+    let (p, c) = (t.points.len(), t.curves.len());
+    let rank = |(dim, tag): Entity| -> usize {
+        let search = |ids: &[u32]| ids.binary_search(&tag).unwrap_or(0); // every id is listed
+        match dim {
+            0 => tag as usize - 1,
+            1 => p + tag as usize - 1,
+            2 => p + c + search(&faces),
+            _ => p + c + faces.len() + search(&regions),
+        }
+    };
+    let mut start = vec![0usize; p + c + faces.len() + regions.len() + 1];
+    let ranks: Vec<usize> = t.node_entity.iter().map(|&e| rank(e)).collect();
+    for &r in &ranks {
+        start[r + 1] += 1;
+    }
+    for i in 1..start.len() {
+        start[i] += start[i - 1];
+    }
+    let mut by_entity: Vec<(Entity, u32)> = vec![((0, 0), 0); ranks.len()];
+    for (v, (&r, &e)) in ranks.iter().zip(&t.node_entity).enumerate() {
+        by_entity[start[r]] = (e, v as u32);
+        start[r] += 1;
+    }
     by_entity
 }
 
 /// `$Nodes` of MSH 4.1: one block per entity of `classify_nodes`, node tags then coordinates.
 fn nodes41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
-    let by_entity = classify_nodes(t);
+    let by_entity = classify_nodes(m, t);
     let mut blocks: Vec<(Entity, &[(Entity, u32)])> = Vec::new();
     let mut rest = &by_entity[..];
     while let Some(&(e, _)) = rest.first() {

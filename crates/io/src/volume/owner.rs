@@ -1,16 +1,17 @@
 //! The owner cell of every tagged face, and the local faces of each cell kind.
 //!
-//! Step 1 keys every tagged face by its sorted corner nodes and sorts the keys. Step 2 walks
-//! the cells in global order and looks each of their faces up by the same key, binary search in
-//! the sorted keys; a cheap per-node mark (is this node a corner of any tagged face?) skips the
-//! many interior cell faces before any search. Step 3 compares the cyclic corner order of a
-//! match: the same order means the face is that cell's face seen from outside the cell, so the
-//! face normal points away from the cell and the cell owns it; the reverse order means the cell
-//! lies on the side the normal points to. Walking cells in global order and keeping the first
-//! match makes the result independent of anything but the mesh.
+//! Step 1 groups the tagged faces by their lowest corner node, their anchor, with a counting
+//! sort (a node to face incidence). Step 2 walks the cells in global order; a per-node mark
+//! skips every corner that anchors nothing, and each face anchored at one of the cell's corners
+//! is compared with the cell's local faces. Step 3 compares the cyclic corner order of a match:
+//! the same order means the face is that cell's face seen from outside the cell, so the face
+//! normal points away from the cell and the cell owns it; the reverse order means the cell lies
+//! on the side the normal points to. Walking cells in global order and keeping the first match
+//! makes the result independent of anything but the mesh. No sort of all cell faces, no
+//! search: time linear in the cells' corners.
 
 use super::{check_structure, corner_count, VolumeError};
-use aneumesh_core::{CellKind, VolumeMesh};
+use aneumesh_core::{CellBlock, CellKind, VolumeMesh};
 
 /// The cell a face belongs to (see the module docs of [`crate::volume`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,15 +48,9 @@ pub fn face_owners(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeError> {
     owners_unchecked(m)
 }
 
-/// A face's corners, padded with `NONE` for triangles, and its sort key.
-type Corners = [u32; 4];
-const NONE: u32 = u32::MAX;
-
-fn sorted(c: &Corners) -> Corners {
-    let mut k = *c;
-    k.sort_unstable(); // the `NONE` padding sorts last
-    k
-}
+/// A face's corners, padded with `NONE` for triangles.
+pub(crate) type Corners = [u32; 4];
+pub(crate) const NONE: u32 = u32::MAX;
 
 /// `Some(true)` if `b` is `a` rotated, `Some(false)` if it is `a` reversed and rotated, `None`
 /// otherwise (a quad with the same corners in a crossed order). Both hold the same node set.
@@ -71,6 +66,153 @@ pub(crate) fn cyclic_match(a: &[u32], b: &[u32]) -> Option<bool> {
     }
 }
 
+/// The corner nodes of a cell kind: the nodes its faces are made of (a `Tet10`'s mid-edge
+/// nodes follow its corners).
+fn cell_corners(kind: CellKind) -> usize {
+    match kind {
+        CellKind::Tet4 | CellKind::Tet10 => 4,
+        CellKind::Hex8 => 8,
+        CellKind::Wedge6 => 6,
+    }
+}
+
+/// The tagged faces in global face order, grouped by their *anchor*, their lowest corner node
+/// (a node to face incidence in CSR form, built by a counting sort): every cell that has a
+/// face has its anchor among its corners, so one pass over the cells meets every match.
+pub(crate) struct Anchored {
+    /// Corners of each face, in global face order.
+    pub corners: Vec<Corners>,
+    /// Face id of each face, in global face order.
+    pub face_ids: Vec<u32>,
+    /// The faces anchored at node `v` are `faces[start[v]..start[v + 1]]`, ascending.
+    start: Vec<u32>,
+    faces: Vec<u32>,
+    /// Whether a node anchors a face: a byte per node, the cheap test of the cell pass.
+    is_anchor: Vec<bool>,
+}
+
+impl Anchored {
+    /// Requires [`check_structure`] to have passed (node indices in range, counts fit `u32`).
+    pub(crate) fn new(m: &VolumeMesh) -> Anchored {
+        let mut corners: Vec<Corners> = Vec::with_capacity(m.face_count());
+        let mut face_ids: Vec<u32> = Vec::with_capacity(m.face_count());
+        for b in &m.faces {
+            let k = corner_count(b.kind);
+            for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
+                let mut c = [NONE; 4];
+                c[..k].copy_from_slice(&f[..k]);
+                corners.push(c);
+                face_ids.push(id);
+            }
+        }
+        let anchor = |c: &Corners| *c.iter().min().unwrap_or(&NONE) as usize; // NONE is never least
+        let n = m.nodes.len();
+        let mut start = vec![0u32; n + 1];
+        for c in &corners {
+            start[anchor(c) + 1] += 1;
+        }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut faces = vec![0u32; corners.len()];
+        for (f, c) in corners.iter().enumerate() {
+            let slot = &mut fill[anchor(c)];
+            faces[*slot as usize] = f as u32;
+            *slot += 1;
+        }
+        let is_anchor = (0..n).map(|v| start[v] != start[v + 1]).collect();
+        Anchored { corners, face_ids, start, faces, is_anchor }
+    }
+
+    fn at(&self, v: u32) -> &[u32] {
+        &self.faces[self.start[v as usize] as usize..self.start[v as usize + 1] as usize]
+    }
+}
+
+/// A tagged face that is a face of a cell: `side` is the cell's local face (see
+/// [`cell_faces`]) with the same corner set, `orient` its [`cyclic_match`] with the tagged
+/// face (`Some(true)`: the same orientation, the cell owns the face).
+#[derive(Clone, Copy)]
+pub(crate) struct Match {
+    /// 0-based cell number in global cell order.
+    pub cell: u32,
+    pub region: u32,
+    pub side: u8,
+    /// The face, in global face order.
+    pub face: u32,
+    pub orient: Option<bool>,
+}
+
+/// Calls `visit` for every (cell, local face, tagged face) with the same corner set, cells in
+/// global order (within a cell in no particular order). Linear in the cells' corners plus the
+/// cells around the anchors, and free of floating point.
+pub(crate) fn for_each_match(m: &VolumeMesh, a: &Anchored, mut visit: impl FnMut(Match)) {
+    let mut cell = 0u32;
+    for b in &m.cells {
+        // A constant corner count lets the compiler unroll the test of every cell.
+        match cell_corners(b.kind) {
+            4 => block_matches::<4>(b, a, &mut cell, &mut visit),
+            6 => block_matches::<6>(b, a, &mut cell, &mut visit),
+            _ => block_matches::<8>(b, a, &mut cell, &mut visit),
+        }
+    }
+}
+
+/// [`for_each_match`] over one block whose cells have `NC` corners; `cell` counts on.
+fn block_matches<const NC: usize>(b: &CellBlock, a: &Anchored, cell: &mut u32, visit: &mut impl FnMut(Match)) {
+    let table = cell_faces(b.kind);
+    for (c, &region) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
+        let c: &[u32; NC] = c[..NC].try_into().expect("NC corners");
+        // Most cells touch no anchor: one branch per cell, not per corner.
+        if c.iter().fold(false, |hit, &v| hit | a.is_anchor[v as usize]) {
+            for &v in c {
+                for &face in a.at(v) {
+                    cell_face_matches(c, table, face, a, |side, orient| {
+                        visit(Match { cell: *cell, region, side, face, orient })
+                    });
+                }
+            }
+        }
+        *cell += 1;
+    }
+}
+
+/// Calls `found(side, orientation)` for each local face of cell `c` with the corners of `face`.
+fn cell_face_matches(c: &[u32], table: &[&[usize]], face: u32, a: &Anchored, mut found: impl FnMut(u8, Option<bool>)) {
+    let fc = &a.corners[face as usize];
+    let k = if fc[3] == NONE { 3 } else { 4 };
+    // The anchor is a corner already; the face needs its other corners too.
+    if !fc[..k].iter().all(|x| c.contains(x)) {
+        return;
+    }
+    for (side, local) in table.iter().enumerate().filter(|(_, l)| l.len() == k) {
+        if let Some(orient) = side_match(&fc[..k], c, local) {
+            found(side as u8, orient);
+        }
+    }
+}
+
+/// `None` unless the cell's local face `local` has the face's corner set; then its
+/// [`cyclic_match`].
+fn side_match(face: &[u32], cell: &[u32], local: &[usize]) -> Option<Option<bool>> {
+    let mut side = [NONE; 4];
+    for (slot, &i) in side.iter_mut().zip(local) {
+        *slot = cell[i];
+    }
+    let side = &side[..local.len()];
+    if let Some(orient) = cyclic_match(face, side) {
+        return Some(Some(orient));
+    }
+    // Rare: the same corners in a crossed order (or none of the corners' order at all).
+    let (mut x, mut y) = ([NONE; 4], [NONE; 4]);
+    x[..face.len()].copy_from_slice(face);
+    y[..side.len()].copy_from_slice(side);
+    x.sort_unstable();
+    y.sort_unstable();
+    (x == y).then_some(None)
+}
+
 /// Requires [`check_structure`] to have passed (node indices in range, counts fit `u32`).
 pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeError> {
     Ok(sides_unchecked(m)?.into_iter().map(|(owner, _)| owner).collect())
@@ -80,70 +222,34 @@ pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeE
 /// global order) on the side the normal points to with its local face, `None` for a boundary
 /// face. The other side's face is the same face with the reverse orientation. Requires
 /// [`check_structure`] to have passed.
+///
+/// The first match in global cell order wins, and within a cell the lowest local face, so the
+/// result depends on nothing but the mesh.
 pub(crate) fn sides_unchecked(m: &VolumeMesh) -> Result<Vec<(FaceOwner, Option<FaceOwner>)>, VolumeError> {
-    // Step 1: corners and keys of the tagged faces.
-    let mut corners: Vec<Corners> = Vec::with_capacity(m.face_count());
-    let mut face_ids: Vec<u32> = Vec::with_capacity(m.face_count());
-    for b in &m.faces {
-        let k = corner_count(b.kind);
-        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
-            let mut c = [NONE; 4];
-            c[..k].copy_from_slice(&f[..k]);
-            corners.push(c);
-            face_ids.push(id);
+    let a = Anchored::new(m);
+    let mut same: Vec<Option<FaceOwner>> = vec![None; a.corners.len()];
+    let mut opposite: Vec<Option<FaceOwner>> = vec![None; a.corners.len()];
+    for_each_match(m, &a, |x| {
+        let slot = match x.orient {
+            Some(true) => &mut same[x.face as usize],
+            Some(false) => &mut opposite[x.face as usize],
+            None => return,
+        };
+        let new = FaceOwner { cell: x.cell, side: x.side };
+        // A later match of the same cell may have a lower side (a degenerate cell only).
+        if slot.is_none_or(|o| (o.cell, o.side) > (new.cell, new.side)) {
+            *slot = Some(new);
         }
-    }
-    let mut keyed: Vec<(Corners, u32)> = corners.iter().enumerate().map(|(i, c)| (sorted(c), i as u32)).collect();
-    keyed.sort_unstable();
-    let mut is_corner = vec![false; m.nodes.len()];
-    for c in &corners {
-        for &v in c.iter().filter(|&&v| v != NONE) {
-            is_corner[v as usize] = true;
-        }
-    }
-
-    // Step 2 and 3: match the faces of every cell.
-    let mut same: Vec<Option<FaceOwner>> = vec![None; corners.len()];
-    let mut opposite: Vec<Option<FaceOwner>> = vec![None; corners.len()];
-    let mut cell = 0u32;
-    for b in &m.cells {
-        let table = cell_faces(b.kind);
-        for c in b.conn.chunks_exact(b.kind.nodes()) {
-            for (side, local) in table.iter().enumerate() {
-                if !local.iter().all(|&i| is_corner[c[i] as usize]) {
-                    continue;
-                }
-                let mut cyc = [NONE; 4];
-                for (slot, &i) in cyc.iter_mut().zip(local.iter()) {
-                    *slot = c[i];
-                }
-                let key = sorted(&cyc);
-                let lo = keyed.partition_point(|e| e.0 < key);
-                for &(_, f) in keyed[lo..].iter().take_while(|e| e.0 == key) {
-                    let f = f as usize;
-                    let n = local.len();
-                    match cyclic_match(&corners[f][..n], &cyc[..n]) {
-                        Some(true) if same[f].is_none() => same[f] = Some(FaceOwner { cell, side: side as u8 }),
-                        Some(false) if opposite[f].is_none() => {
-                            opposite[f] = Some(FaceOwner { cell, side: side as u8 })
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            cell += 1;
-        }
-    }
-
+    });
     same.into_iter()
         .enumerate()
         .map(|(face, owner)| {
             let owner = owner.ok_or_else(|| match opposite[face] {
-                Some(o) => VolumeError::FaceInward { face, face_id: face_ids[face], cell: o.cell as usize },
+                Some(o) => VolumeError::FaceInward { face, face_id: a.face_ids[face], cell: o.cell as usize },
                 None => VolumeError::FaceNotOnCell {
                     face,
-                    face_id: face_ids[face],
-                    corners: corners[face].iter().copied().filter(|&v| v != NONE).collect(),
+                    face_id: a.face_ids[face],
+                    corners: a.corners[face].iter().copied().filter(|&v| v != NONE).collect(),
                 },
             })?;
             Ok((owner, opposite[face]))

@@ -137,7 +137,7 @@ pub fn vtu(m: &VolumeMesh, binary: bool) -> Result<String, VolumeError> {
 pub fn face_vtp(m: &VolumeMesh, face_id: u32, binary: bool) -> Result<String, VolumeError> {
     check_structure(m)?;
     let owners = owners_unchecked(m)?;
-    Ok(face_vtp_with(m, &owners, face_id, binary))
+    Ok(face_vtp_with(m, &owners, face_id, binary, &mut vec![u32::MAX; m.nodes.len()]))
 }
 
 /// [`face_vtp`] for every face id of the mesh, ascending: `(face id, file)`. Finds the owners
@@ -149,10 +149,33 @@ pub fn face_vtp(m: &VolumeMesh, face_id: u32, binary: bool) -> Result<String, Vo
 pub fn face_vtps(m: &VolumeMesh, binary: bool) -> Result<Vec<(u32, String)>, VolumeError> {
     check_structure(m)?;
     let owners = owners_unchecked(m)?;
-    Ok(m.face_ids().into_iter().map(|id| (id, face_vtp_with(m, &owners, id, binary))).collect())
+    Ok(face_vtps_of(m, &owners, binary))
 }
 
-fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: bool) -> String {
+/// [`face_vtps`] with the owners [`super::validate_owners`] found, so that a caller that
+/// validates the mesh first does not find them twice.
+///
+/// # Errors
+///
+/// What the structural checks find, or [`VolumeError::OwnerCount`] when `owners` are not one
+/// per tagged face of `m` (the owners of another mesh).
+pub fn face_vtps_with(m: &VolumeMesh, owners: &[FaceOwner], binary: bool) -> Result<Vec<(u32, String)>, VolumeError> {
+    check_structure(m)?;
+    let cells = m.cell_count() as u32;
+    if owners.len() != m.face_count() || owners.iter().any(|o| o.cell >= cells) {
+        return Err(VolumeError::OwnerCount { owners: owners.len(), faces: m.face_count() });
+    }
+    Ok(face_vtps_of(m, owners, binary))
+}
+
+/// Every face VTP, with a node-to-point map shared by all of them.
+fn face_vtps_of(m: &VolumeMesh, owners: &[FaceOwner], binary: bool) -> Vec<(u32, String)> {
+    let mut local = vec![u32::MAX; m.nodes.len()];
+    m.face_ids().into_iter().map(|id| (id, face_vtp_with(m, owners, id, binary, &mut local))).collect()
+}
+
+/// `local` maps nodes to the file's points: `u32::MAX` for every node on entry and on return.
+fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: bool, local: &mut [u32]) -> String {
     // The selected faces' corners (in global face order) and owners.
     let mut polys: Vec<u32> = Vec::new();
     let mut offsets: Vec<i64> = Vec::new();
@@ -169,11 +192,19 @@ fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: boo
             face += 1;
         }
     }
-    let mut used = polys.clone();
-    used.sort_unstable();
-    used.dedup();
-    let local = |v: u32| used.binary_search(&v).expect("every corner is a used node") as i64;
-    let connectivity: Vec<i64> = polys.iter().map(|&v| local(v)).collect();
+    // The used nodes ascending, by marking them (no sort, no search per corner).
+    for &v in &polys {
+        local[v as usize] = 0;
+    }
+    let mut used: Vec<u32> = Vec::new();
+    for (v, slot) in local.iter_mut().enumerate().filter(|(_, s)| **s == 0) {
+        *slot = used.len() as u32;
+        used.push(v as u32);
+    }
+    let connectivity: Vec<i64> = polys.iter().map(|&v| i64::from(local[v as usize])).collect();
+    for &v in &used {
+        local[v as usize] = u32::MAX;
+    }
     let points: Vec<f64> = used.iter().flat_map(|&v| m.nodes[v as usize].to_array()).collect();
     let global_node_id: Vec<i32> = used.iter().map(|&v| v as i32 + 1).collect();
     let model_face_id: Vec<i32> = vec![face_id as i32; offsets.len()];
