@@ -12,14 +12,14 @@ use crate::pipeline::face_name;
 use crate::request::{Format, Options};
 use crate::{Error, Result};
 use aneumesh_core::{TriMesh, VolumeMesh};
-use aneumesh_io::volume::{FaceOwner, Names, VolumeError};
+use aneumesh_io::volume::{FaceSides, Names, VolumeError};
 use aneumesh_io::{OutputSet, Surface, SurfaceError};
 use rayon::prelude::*;
 use std::sync::{Arc, OnceLock};
 use sweep::cases::RegionSet;
 
-/// The mesh check's verdict: every tagged face's owner, or what is wrong.
-type Owners = std::result::Result<Vec<FaceOwner>, VolumeError>;
+/// The mesh check's verdict: both sides of every tagged face, or what is wrong.
+type Sides = std::result::Result<FaceSides, VolumeError>;
 
 /// The files one job makes, each with its name, in the order they are to be added.
 pub(crate) type Files = Vec<(String, Vec<u8>)>;
@@ -88,12 +88,12 @@ pub(crate) fn surface_jobs<'a>(
 /// The volume mesh in each volume format of `formats`, a job per writer, after a first job
 /// that checks the mesher's output, so a bug shows as an error naming the problem.
 ///
-/// The check finds every tagged face's owner cell, which the face VTPs need too: whichever of
-/// the two jobs runs first finds them, once, and the other waits for them (a pure function
-/// of the mesh, so the files are the same either way).
+/// The check finds both sides of every tagged face, which the face VTPs and the INP need too:
+/// whichever of these jobs runs first finds them, once, and the others wait for them (a pure
+/// function of the mesh, so the files are the same either way).
 pub(crate) fn volume_jobs<'a>(vm: &'a VolumeMesh, set: RegionSet, formats: &[Format], o: &'a Options) -> Vec<Job<'a>> {
-    let owners: Arc<OnceLock<Owners>> = Arc::new(OnceLock::new());
-    let first = owners.clone();
+    let sides: Arc<OnceLock<Sides>> = Arc::new(OnceLock::new());
+    let first = sides.clone();
     let mut jobs: Vec<Job> = vec![Box::new(move || {
         validated(&first, vm, set).as_ref().map_err(|e| Error::Geometry(format!("volume mesh: {e}")))?;
         Ok(Vec::new())
@@ -107,20 +107,24 @@ pub(crate) fn volume_jobs<'a>(vm: &'a VolumeMesh, set: RegionSet, formats: &[For
         match f {
             Format::Msh => jobs.push(one("mesh.msh", set, move |n| aneumesh_io::volume::msh41(vm, n, o.binary))),
             Format::Msh22 => jobs.push(one("mesh_v22.msh", set, move |n| aneumesh_io::volume::msh22(vm, n, o.binary))),
-            Format::Inp => jobs.push(one("mesh.inp", set, move |n| {
-                aneumesh_io::volume::inp(vm, n, o.inp_hex_type).map(String::into_bytes)
-            })),
+            Format::Inp => {
+                let sides = sides.clone();
+                jobs.push(one("mesh.inp", set, move |n| {
+                    let sides = validated(&sides, vm, set).as_ref().map_err(|e| e.clone())?;
+                    aneumesh_io::volume::inp_with(vm, n, o.inp_hex_type, sides).map(String::into_bytes)
+                }))
+            }
             Format::Vtk => jobs.push(one("mesh.vtk", set, move |_| aneumesh_io::volume::vtk_volume(vm, o.binary))),
             Format::Vtu => {
                 jobs.push(one("mesh.vtu", set, move |_| {
                     aneumesh_io::volume::vtu(vm, o.binary).map(String::into_bytes)
                 }));
-                let owners = owners.clone();
+                let sides = sides.clone();
                 jobs.push(Box::new(move || {
-                    let faces = validated(&owners, vm, set)
+                    let faces = validated(&sides, vm, set)
                         .as_ref()
                         .map_err(|e| e.clone())
-                        .and_then(|owners| aneumesh_io::volume::face_vtps_with(vm, owners, o.binary))
+                        .and_then(|sides| aneumesh_io::volume::face_vtps_with(vm, sides, o.binary))
                         .map_err(|e| writing("mesh_*.vtp")(&e))?;
                     Ok(faces
                         .into_iter()
@@ -152,8 +156,8 @@ fn one<'a>(
 }
 
 /// The mesh check's verdict, found by the first job to ask.
-fn validated<'c>(cell: &'c OnceLock<Owners>, vm: &VolumeMesh, set: RegionSet) -> &'c Owners {
-    cell.get_or_init(|| with_names(set, |names| aneumesh_io::volume::validate_owners(vm, names)))
+fn validated<'c>(cell: &'c OnceLock<Sides>, vm: &VolumeMesh, set: RegionSet) -> &'c Sides {
+    cell.get_or_init(|| with_names(set, |names| aneumesh_io::volume::validate_sides(vm, names)))
 }
 
 fn with_names<T>(set: RegionSet, f: impl FnOnce(&Names) -> T) -> T {

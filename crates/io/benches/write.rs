@@ -104,10 +104,17 @@ fn main() {
     row("msh 2.2 ascii", reps, || volume::msh22(&vm, n, false).unwrap().len());
     row("vtu ascii", reps, || volume::vtu(&vm, false).unwrap().len());
     row("vtu base64", reps, || volume::vtu(&vm, true).unwrap().len());
-    let faces = |binary| volume::face_vtps(&vm, binary).unwrap().iter().map(|f| f.1.len()).sum();
+    // The CLI finds the faces' sides once, in its check of the mesh, and the face VTPs and the
+    // INP use them; the `own sides` rows find them themselves, and the last row is the check.
+    let sides = volume::validate_sides(&vm, n).unwrap();
+    let faces = |binary| volume::face_vtps_with(&vm, &sides, binary).unwrap().iter().map(|f| f.1.len()).sum();
     row("face vtps ascii", reps, || faces(false));
     row("face vtps base64", reps, || faces(true));
+    let own = |binary| volume::face_vtps(&vm, binary).unwrap().iter().map(|f| f.1.len()).sum();
+    row("face vtps ascii, own sides", reps, || own(false));
     row("vtk legacy volume ascii", reps, || volume::vtk_volume(&vm, false).unwrap().len());
     row("vtk legacy volume binary", reps, || volume::vtk_volume(&vm, true).unwrap().len());
-    row("inp", reps, || volume::inp(&vm, n, InpHexType::default()).unwrap().len());
+    row("inp", reps, || volume::inp_with(&vm, n, InpHexType::default(), &sides).unwrap().len());
+    row("inp, own sides", reps, || volume::inp(&vm, n, InpHexType::default()).unwrap().len());
+    row("face sides (mesh check)", reps, || volume::validate_sides(&vm, n).map(|_| 0).unwrap());
 }

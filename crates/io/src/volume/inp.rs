@@ -3,7 +3,7 @@
 //! keywords.
 
 use super::owner::{sides_unchecked, FaceOwner};
-use super::{block_starts, check_names, check_structure, is_plain_name, Names, VolumeError};
+use super::{block_starts, check_names, check_structure, is_plain_name, FaceSides, Names, VolumeError};
 use crate::num::{push_f64_fit, push_int};
 use aneumesh_core::{CellKind, VolumeMesh};
 use std::collections::BTreeSet;
@@ -90,6 +90,24 @@ pub fn inp(m: &VolumeMesh, names: &Names, hex: InpHexType) -> Result<String, Vol
     check_structure(m)?;
     check_names(m, names)?;
     let sides = sides_unchecked(m)?;
+    inp_of(m, names, hex, &sides)
+}
+
+/// [`inp`] with the sides [`super::validate_sides`] found, so that a caller that validates
+/// the mesh first does not find the owners twice.
+///
+/// # Errors
+///
+/// As [`inp`], or [`VolumeError::OwnerCount`] when `sides` are not those of `m`.
+pub fn inp_with(m: &VolumeMesh, names: &Names, hex: InpHexType, sides: &FaceSides) -> Result<String, VolumeError> {
+    check_structure(m)?;
+    check_names(m, names)?;
+    sides.check(m)?;
+    inp_of(m, names, hex, &sides.0)
+}
+
+/// Requires the checks of [`inp_with`].
+fn inp_of(m: &VolumeMesh, names: &Names, hex: InpHexType, sides: &[(FaceOwner, Option<FaceOwner>)]) -> Result<String, VolumeError> {
     let mut out = String::with_capacity(256 + 72 * m.nodes.len() + 56 * m.cell_count());
 
     out.push_str("*HEADING\naneumesh volume mesh, units mm\n*NODE\n");
@@ -152,19 +170,12 @@ pub fn inp(m: &VolumeMesh, names: &Names, hex: InpHexType) -> Result<String, Vol
 
     // One node set per face tag: every node of its faces (mid-edge nodes of quadratic faces
     // included), ascending, so that a deck can fix `wall_inlet` with *BOUNDARY.
+    let mut marked = vec![false; m.nodes.len()];
     for id in m.face_ids() {
         out.push_str("*NSET, NSET=");
         out.push_str(&(names.face)(id));
         out.push('\n');
-        let mut nodes: Vec<usize> = Vec::new();
-        for b in &m.faces {
-            for (f, _) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id).filter(|(_, &f)| f == id) {
-                nodes.extend(f.iter().map(|&v| v as usize + 1));
-            }
-        }
-        nodes.sort_unstable();
-        nodes.dedup();
-        push_id_lines(&mut out, &nodes);
+        push_id_lines(&mut out, &face_nodes(m, id, &mut marked));
     }
 
     // Surfaces: `<tag>` on the owners, and for an interface tag one `<tag>_<region>` per
@@ -206,6 +217,27 @@ pub fn inp(m: &VolumeMesh, names: &Names, hex: InpHexType) -> Result<String, Vol
         }
     }
     Ok(out)
+}
+
+/// The 1-based ids of the nodes of the faces with `id`, ascending: marked, then the marked
+/// range scanned (a face tag's nodes are numbered close together), with no sort.
+/// `marked` is all `false` on entry and on return.
+fn face_nodes(m: &VolumeMesh, id: u32, marked: &mut [bool]) -> Vec<usize> {
+    let (mut lo, mut hi) = (usize::MAX, 0);
+    for b in &m.faces {
+        for (f, _) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id).filter(|(_, &f)| f == id) {
+            for &v in f {
+                marked[v as usize] = true;
+                (lo, hi) = (lo.min(v as usize), hi.max(v as usize + 1));
+            }
+        }
+    }
+    let mut nodes = Vec::new();
+    for (v, mark) in marked.iter_mut().enumerate().take(hi).skip(lo).filter(|(_, m)| **m) {
+        *mark = false;
+        nodes.push(v + 1);
+    }
+    nodes
 }
 
 /// Ids 16 per data line, the most Abaqus reads.

@@ -21,7 +21,8 @@
 //! faces with the same orientation, that is the cell the face normal points away from: for a
 //! boundary face the one cell it bounds, for an interface face the cell of the inner region
 //! (interfaces are oriented out of the region they enclose). [`face_owners`] finds the owners
-//! by matching sorted corner tuples, so it takes `O((c + f) log f)` time and never depends on
+//! by grouping the faces by their lowest corner and comparing corner tuples in one pass over
+//! the cells, so it takes `O(c + f)` time (for bounded node degrees) and never depends on
 //! floating point.
 //!
 //! # Node orders
@@ -44,7 +45,7 @@ mod owner;
 mod vtk;
 
 pub use foam::{foam, patch_type, FoamError, FOAM_FILES};
-pub use inp::{inp, InpHexType};
+pub use inp::{inp, inp_with, InpHexType};
 pub use msh::{msh22, msh41};
 pub use owner::{cell_faces, face_owners, FaceOwner};
 pub use vtk::{face_vtp, face_vtps, face_vtps_with, vtk_volume, vtu};
@@ -133,9 +134,9 @@ pub enum VolumeError {
     /// How to fix: keep face ids below the offset (the standard tags are at most
     /// [`aneumesh_core::MAX_FACE_ID`]).
     GmshPhysicalId { region: u32, physical: u64 },
-    /// [`face_vtps_with`] got owners that are not one per tagged face of the mesh.
+    /// [`face_vtps_with`] or [`inp_with`] got face sides that are not those of the mesh.
     ///
-    /// How to fix: pass the owners [`validate_owners`] found for the same mesh.
+    /// How to fix: pass the sides [`validate_sides`] found for the same mesh.
     OwnerCount { owners: usize, faces: usize },
 }
 
@@ -199,7 +200,7 @@ impl fmt::Display for VolumeError {
             ),
             VolumeError::OwnerCount { owners, faces } => write!(
                 f,
-                "{owners} face owners were given for a mesh with {faces} tagged faces; pass the owners found for this mesh"
+                "face sides for {owners} faces were given for a mesh with {faces} tagged faces (or on cells it lacks); pass the sides found for this mesh"
             ),
             VolumeError::GmshPhysicalId { region, physical } => write!(
                 f,
@@ -215,26 +216,44 @@ impl std::error::Error for VolumeError {}
 /// Checks everything the writers rely on: the structural checks every writer makes, the
 /// names, and that every face has an owner cell (which [`face_vtp`] and [`inp`] need).
 pub fn validate(m: &VolumeMesh, names: &Names) -> Result<(), VolumeError> {
-    validate_owners(m, names).map(|_| ())
+    validate_sides(m, names).map(|_| ())
 }
 
-/// [`validate`], returning the owner of every tagged face in global face order (for
-/// [`face_vtps_with`]).
-pub fn validate_owners(m: &VolumeMesh, names: &Names) -> Result<Vec<FaceOwner>, VolumeError> {
+/// [`validate`], returning both sides of every tagged face (for [`face_vtps_with`] and
+/// [`inp_with`], so that a caller that checks the mesh first finds them once).
+pub fn validate_sides(m: &VolumeMesh, names: &Names) -> Result<FaceSides, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    owner::owners_unchecked(m)
+    owner::sides_unchecked(m).map(FaceSides)
+}
+
+/// Both sides of every tagged face of a mesh, in global face order: the owner, and the first
+/// cell on the other side (`None` for a boundary face), as [`validate_sides`] finds them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaceSides(pub(crate) Vec<(FaceOwner, Option<FaceOwner>)>);
+
+impl FaceSides {
+    /// The owner of each tagged face, in global face order.
+    pub fn owners(&self) -> impl Iterator<Item = FaceOwner> + '_ {
+        self.0.iter().map(|s| s.0)
+    }
+
+    /// Whether these are one per tagged face of `m`, on cells of `m` (the sides of another mesh
+    /// would make a writer index out of range).
+    pub(crate) fn check(&self, m: &VolumeMesh) -> Result<(), VolumeError> {
+        let cells = m.cell_count() as u32;
+        let fits = |o: &FaceOwner| o.cell < cells;
+        if self.0.len() != m.face_count() || !self.0.iter().all(|(o, other)| fits(o) && other.as_ref().is_none_or(fits)) {
+            return Err(VolumeError::OwnerCount { owners: self.0.len(), faces: m.face_count() });
+        }
+        Ok(())
+    }
 }
 
 /// Block lengths, node indices, coordinates, ids and sizes; everything but names and owners.
 pub(crate) fn check_structure(m: &VolumeMesh) -> Result<(), VolumeError> {
+    check_nodes(m)?;
     let n = m.nodes.len();
-    if n > i32::MAX as usize {
-        return Err(VolumeError::TooLarge { what: "nodes", count: n });
-    }
-    if let Some(node) = m.nodes.iter().position(|p| !p.is_finite()) {
-        return Err(VolumeError::NonFinite { node });
-    }
     let mut cell = 0;
     for (block, b) in m.cells.iter().enumerate() {
         let expected = b.kind.nodes() * b.region.len();
@@ -258,6 +277,29 @@ pub(crate) fn check_structure(m: &VolumeMesh) -> Result<(), VolumeError> {
     if cell == 0 {
         return Err(VolumeError::NoCells);
     }
+    let face = check_faces(m)?;
+    // MSH 2.2 numbers cells and faces together with `int` element ids.
+    if cell + face > i32::MAX as usize {
+        return Err(VolumeError::TooLarge { what: "cells and faces", count: cell + face });
+    }
+    Ok(())
+}
+
+/// The node count fits `Int32` and every coordinate is finite.
+pub(crate) fn check_nodes(m: &VolumeMesh) -> Result<(), VolumeError> {
+    let n = m.nodes.len();
+    if n > i32::MAX as usize {
+        return Err(VolumeError::TooLarge { what: "nodes", count: n });
+    }
+    if let Some(node) = m.nodes.iter().position(|p| !p.is_finite()) {
+        return Err(VolumeError::NonFinite { node });
+    }
+    Ok(())
+}
+
+/// The face blocks' lengths, node indices, ids and corners; returns the face count.
+pub(crate) fn check_faces(m: &VolumeMesh) -> Result<usize, VolumeError> {
+    let n = m.nodes.len();
     let mut face = 0;
     for (block, b) in m.faces.iter().enumerate() {
         let expected = b.kind.nodes() * b.face_id.len();
@@ -279,11 +321,7 @@ pub(crate) fn check_structure(m: &VolumeMesh) -> Result<(), VolumeError> {
             face += 1;
         }
     }
-    // MSH 2.2 numbers cells and faces together with `int` element ids.
-    if cell + face > i32::MAX as usize {
-        return Err(VolumeError::TooLarge { what: "cells and faces", count: cell + face });
-    }
-    Ok(())
+    Ok(face)
 }
 
 /// Whether every node index of a block is below `n` and every id is a valid region or face id:

@@ -12,10 +12,10 @@
 //! varying length (one cell per row).
 
 use super::owner::owners_unchecked;
-use super::{check_structure, corner_count, vtk_order, FaceOwner, VolumeError};
+use super::{check_faces, check_nodes, check_structure, corner_count, vtk_order, FaceOwner, FaceSides, VolumeError};
 use crate::num::push_int;
-use crate::vtkdata::{data_array, for_each_row, push_row, vtk_file_open, Rows, Value, ROW};
-use aneumesh_core::{CellKind, VolumeMesh};
+use crate::vtkdata::{data_array, push_row, vtk_file_open, Rows, Value, ROW};
+use aneumesh_core::{CellBlock, CellKind, VolumeMesh};
 
 /// VTK cell type numbers.
 fn vtk_type(kind: CellKind) -> u8 {
@@ -152,20 +152,22 @@ pub fn face_vtps(m: &VolumeMesh, binary: bool) -> Result<Vec<(u32, String)>, Vol
     Ok(face_vtps_of(m, &owners, binary))
 }
 
-/// [`face_vtps`] with the owners [`super::validate_owners`] found, so that a caller that
-/// validates the mesh first does not find them twice.
+/// [`face_vtps`] with the sides [`super::validate_sides`] found, so that a caller that
+/// validates the mesh first does not find the owners twice.
+///
+/// The files read the nodes, the faces and the sides, never the cells, so only those are
+/// checked here (the cells were, by whoever found the sides).
 ///
 /// # Errors
 ///
-/// What the structural checks find, or [`VolumeError::OwnerCount`] when `owners` are not one
-/// per tagged face of `m` (the owners of another mesh).
-pub fn face_vtps_with(m: &VolumeMesh, owners: &[FaceOwner], binary: bool) -> Result<Vec<(u32, String)>, VolumeError> {
-    check_structure(m)?;
-    let cells = m.cell_count() as u32;
-    if owners.len() != m.face_count() || owners.iter().any(|o| o.cell >= cells) {
-        return Err(VolumeError::OwnerCount { owners: owners.len(), faces: m.face_count() });
-    }
-    Ok(face_vtps_of(m, owners, binary))
+/// What the structural checks of the nodes and faces find, or [`VolumeError::OwnerCount`]
+/// when `sides` are not those of `m`.
+pub fn face_vtps_with(m: &VolumeMesh, sides: &FaceSides, binary: bool) -> Result<Vec<(u32, String)>, VolumeError> {
+    check_nodes(m)?;
+    check_faces(m)?;
+    sides.check(m)?;
+    let owners: Vec<FaceOwner> = sides.owners().collect();
+    Ok(face_vtps_of(m, &owners, binary))
 }
 
 /// Every face VTP, with a node-to-point map shared by all of them.
@@ -192,14 +194,17 @@ fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: boo
             face += 1;
         }
     }
-    // The used nodes ascending, by marking them (no sort, no search per corner).
+    // The used nodes ascending, by marking them and scanning the marked range (a face tag's
+    // nodes are numbered close together): no sort, no search per corner.
     for &v in &polys {
         local[v as usize] = 0;
     }
+    let lo = polys.iter().min().map_or(0, |&v| v as usize);
+    let hi = polys.iter().max().map_or(0, |&v| v as usize + 1);
     let mut used: Vec<u32> = Vec::new();
-    for (v, slot) in local.iter_mut().enumerate().filter(|(_, s)| **s == 0) {
+    for (v, slot) in local[lo..hi].iter_mut().enumerate().filter(|(_, s)| **s == 0) {
         *slot = used.len() as u32;
-        used.push(v as u32);
+        used.push((lo + v) as u32);
     }
     let connectivity: Vec<i64> = polys.iter().map(|&v| i64::from(local[v as usize])).collect();
     for &v in &used {
@@ -241,41 +246,6 @@ fn face_vtp_with(m: &VolumeMesh, owners: &[FaceOwner], face_id: u32, binary: boo
     out
 }
 
-/// The cell arrays of the legacy file, as the `int`s written.
-struct LegacyCells {
-    /// Per cell its node count, then its nodes in VTK's order.
-    cells: Vec<i32>,
-    /// Where each cell's row of `cells` ends.
-    ends: Vec<i64>,
-    types: Vec<i32>,
-    region: Vec<i32>,
-}
-
-impl LegacyCells {
-    /// Requires [`check_structure`]: every id and count fits `i32`.
-    fn new(m: &VolumeMesh) -> LegacyCells {
-        let c = m.cell_count();
-        let conn: usize = m.cells.iter().map(|b| b.conn.len()).sum();
-        let mut a = LegacyCells {
-            cells: Vec::with_capacity(c + conn),
-            ends: Vec::with_capacity(c),
-            types: Vec::with_capacity(c),
-            region: Vec::with_capacity(c),
-        };
-        for b in &m.cells {
-            let perm = vtk_order(b.kind);
-            for (cell, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
-                a.cells.push(perm.len() as i32);
-                a.cells.extend(perm.iter().map(|&p| cell[p] as i32));
-                a.ends.push(a.cells.len() as i64);
-                a.types.push(i32::from(vtk_type(b.kind)));
-                a.region.push(id as i32);
-            }
-        }
-        a
-    }
-}
-
 /// Legacy VTK bytes: text keywords, then values as text rows or big-endian binary.
 struct Legacy {
     buf: Vec<u8>,
@@ -288,16 +258,53 @@ impl Legacy {
         self.buf.push(b'\n');
     }
 
-    /// One data block; in binary followed by a newline, as VTK's own writer ends them.
-    fn values<T: Value>(&mut self, v: &[T], rows: Rows) {
-        if self.binary {
-            for &x in v {
+    /// One data block of `rows` values per line, straight from an iterator (no array of the
+    /// values first); in binary followed by a newline, as VTK's own writer ends them.
+    fn stream<T: Value>(&mut self, values: impl Iterator<Item = T>, per_row: usize) {
+        let mut in_row = 0;
+        for x in values {
+            if self.binary {
                 x.push_be(&mut self.buf);
+                continue;
             }
+            if in_row > 0 {
+                self.buf.push(b' ');
+            }
+            x.push_text(&mut self.buf);
+            in_row += 1;
+            if in_row == per_row {
+                self.buf.push(b'\n');
+                in_row = 0;
+            }
+        }
+        if self.binary {
             self.buf.push(b'\n');
-        } else {
-            let buf = &mut self.buf;
-            for_each_row(v, rows, |row| push_row(buf, row));
+        } else if in_row > 0 {
+            self.buf.push(b'\n');
+        }
+    }
+
+    /// `CELLS`: per cell its node count and its nodes in VTK's order, a line per cell.
+    /// Requires [`check_structure`]: every id and count fits `i32`.
+    fn cells(&mut self, m: &VolumeMesh) {
+        let mut row = [0i32; 11];
+        for b in &m.cells {
+            let perm = vtk_order(b.kind);
+            row[0] = perm.len() as i32;
+            for cell in b.conn.chunks_exact(b.kind.nodes()) {
+                for (slot, &p) in row[1..].iter_mut().zip(perm) {
+                    *slot = cell[p] as i32;
+                }
+                let row = &row[..perm.len() + 1];
+                if self.binary {
+                    row.iter().for_each(|x| x.push_be(&mut self.buf));
+                } else {
+                    push_row(&mut self.buf, row);
+                }
+            }
+        }
+        if self.binary {
+            self.buf.push(b'\n');
         }
     }
 }
@@ -324,31 +331,31 @@ pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> 
     out.line("DATASET UNSTRUCTURED_GRID");
 
     out.line(&format!("POINTS {n} double"));
-    let points: Vec<f64> = m.nodes.iter().flat_map(|p| p.to_array()).collect();
-    out.values(&points, Rows::Every(3));
+    out.stream(m.nodes.iter().flat_map(|p| p.to_array()), 3);
 
     // The size counts every integer of the section: per cell its node count and its nodes
-    // (VTK's order), built straight from the blocks: the XML arrays' `i64` copies of the
-    // connectivity would only be converted again (and cost more to allocate than to fill).
-    let a = LegacyCells::new(m);
-    out.line(&format!("CELLS {c} {}", a.cells.len()));
-    out.values(&a.cells, Rows::Ends(&a.ends));
+    // (VTK's order). Every array is written from the blocks as it is walked: building the
+    // `int` arrays first would cost more to allocate and fill than to print.
+    let size: usize = m.cells.iter().map(|b| b.region.len() + b.conn.len()).sum();
+    out.line(&format!("CELLS {c} {size}"));
+    out.cells(m);
     out.line(&format!("CELL_TYPES {c}"));
-    out.values(&a.types, Rows::Every(ROW));
+    let per_cell = |f: fn(&CellBlock, u32) -> i32| m.cells.iter().flat_map(move |b| b.region.iter().map(move |&id| f(b, id)));
+    out.stream(per_cell(|b, _| i32::from(vtk_type(b.kind))), ROW);
 
     out.line(&format!("CELL_DATA {c}"));
     out.line("SCALARS ModelRegionID int 1");
     out.line("LOOKUP_TABLE default");
-    out.values(&a.region, Rows::Every(ROW));
+    out.stream(per_cell(|_, id| id as i32), ROW);
     // VTK's legacy reader keeps only the first SCALARS of a section as the active scalars, so
     // the second cell array goes into a FIELD, which it always reads.
     out.line("FIELD FieldData 1");
     out.line(&format!("GlobalElementID 1 {c} int"));
-    out.values(&(1..=c as i32).collect::<Vec<i32>>(), Rows::Every(ROW));
+    out.stream(1..=c as i32, ROW);
 
     out.line(&format!("POINT_DATA {n}"));
     out.line("SCALARS GlobalNodeID int 1");
     out.line("LOOKUP_TABLE default");
-    out.values(&(1..=n as i32).collect::<Vec<i32>>(), Rows::Every(ROW));
+    out.stream(1..=n as i32, ROW);
     Ok(out.buf)
 }
