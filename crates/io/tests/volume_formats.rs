@@ -1440,3 +1440,29 @@ fn owners_on_a_larger_mesh() {
         assert_eq!(o.cell as usize, expected, "face {fi} (id {id})");
     }
 }
+
+/// The sides the mesh check finds give the very files the writers make on their own, and the
+/// sides of another mesh are refused, not indexed out of range.
+#[test]
+fn shared_sides_give_the_same_files() {
+    use aneumesh_io::volume::{face_vtps_with, inp_with, validate_sides};
+    for m in [cube_tets(), hex_wedge()] {
+        let sides = validate_sides(&m, &NAMES).unwrap();
+        assert_eq!(sides.owners().collect::<Vec<_>>(), face_owners(&m).unwrap());
+        for hex in [InpHexType::C3d8i, InpHexType::C3d8] {
+            assert_eq!(inp_with(&m, &NAMES, hex, &sides).unwrap(), inp(&m, &NAMES, hex).unwrap());
+        }
+        for binary in [false, true] {
+            assert_eq!(face_vtps_with(&m, &sides, binary).unwrap(), face_vtps(&m, binary).unwrap());
+        }
+    }
+    // The same mesh less one tagged face: one side too few.
+    let m = cube_tets();
+    let mut fewer = m.clone();
+    let last = fewer.faces.last_mut().unwrap();
+    last.conn.truncate(last.conn.len() - last.kind.nodes());
+    last.face_id.pop();
+    let other = validate_sides(&fewer, &NAMES).unwrap();
+    assert!(matches!(inp_with(&m, &NAMES, InpHexType::C3d8i, &other), Err(VolumeError::OwnerCount { .. })));
+    assert!(matches!(face_vtps_with(&m, &other, false), Err(VolumeError::OwnerCount { .. })));
+}

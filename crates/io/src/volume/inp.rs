@@ -107,7 +107,12 @@ pub fn inp_with(m: &VolumeMesh, names: &Names, hex: InpHexType, sides: &FaceSide
 }
 
 /// Requires the checks of [`inp_with`].
-fn inp_of(m: &VolumeMesh, names: &Names, hex: InpHexType, sides: &[(FaceOwner, Option<FaceOwner>)]) -> Result<String, VolumeError> {
+fn inp_of(
+    m: &VolumeMesh,
+    names: &Names,
+    hex: InpHexType,
+    sides: &[(FaceOwner, Option<FaceOwner>)],
+) -> Result<String, VolumeError> {
     let mut out = String::with_capacity(256 + 72 * m.nodes.len() + 56 * m.cell_count());
 
     out.push_str("*HEADING\naneumesh volume mesh, units mm\n*NODE\n");

@@ -243,7 +243,8 @@ impl FaceSides {
     pub(crate) fn check(&self, m: &VolumeMesh) -> Result<(), VolumeError> {
         let cells = m.cell_count() as u32;
         let fits = |o: &FaceOwner| o.cell < cells;
-        if self.0.len() != m.face_count() || !self.0.iter().all(|(o, other)| fits(o) && other.as_ref().is_none_or(fits)) {
+        if self.0.len() != m.face_count() || !self.0.iter().all(|(o, other)| fits(o) && other.as_ref().is_none_or(fits))
+        {
             return Err(VolumeError::OwnerCount { owners: self.0.len(), faces: m.face_count() });
         }
         Ok(())

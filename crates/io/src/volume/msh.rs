@@ -318,12 +318,9 @@ const NO_NODE: u32 = u32::MAX;
 /// `NO_NODE`).
 type FaceEdge = (u32, u32, u32, u32);
 
-fn topology(m: &VolumeMesh) -> Topology {
-    let n = m.nodes.len();
-    let faces = m.face_ids();
-    let regions = m.region_ids();
-
-    // Feature edges and their keys.
+/// The corner edges of every tagged face, sorted: a counting sort by the lower node, then a
+/// sort of each node's few edges (linear time, where one sort of them all is `n log n`).
+fn sorted_edges(m: &VolumeMesh) -> Vec<FaceEdge> {
     let mut edges: Vec<FaceEdge> = Vec::with_capacity(3 * m.face_count());
     for b in &m.faces {
         let k = corner_count(b.kind);
@@ -336,7 +333,32 @@ fn topology(m: &VolumeMesh) -> Topology {
             }
         }
     }
-    edges.sort_unstable();
+    let mut start = vec![0usize; m.nodes.len() + 1];
+    for e in &edges {
+        start[e.0 as usize + 1] += 1;
+    }
+    for v in 0..m.nodes.len() {
+        start[v + 1] += start[v];
+    }
+    let mut sorted = vec![(0, 0, 0, 0); edges.len()];
+    let mut fill = start.clone();
+    for e in edges {
+        sorted[fill[e.0 as usize]] = e;
+        fill[e.0 as usize] += 1;
+    }
+    for w in start.windows(2).filter(|w| w[1] - w[0] > 1) {
+        sorted[w[0]..w[1]].sort_unstable();
+    }
+    sorted
+}
+
+fn topology(m: &VolumeMesh) -> Topology {
+    let n = m.nodes.len();
+    let faces = m.face_ids();
+    let regions = m.region_ids();
+
+    // Feature edges and their keys.
+    let edges = sorted_edges(m);
     let mut keys: BTreeMap<Vec<u32>, u32> = BTreeMap::new();
     // (a, b, mid, key index) of each feature edge, in node order.
     let mut feature: Vec<(u32, u32, u32, u32)> = Vec::new();

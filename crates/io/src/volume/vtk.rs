@@ -277,9 +277,8 @@ impl Legacy {
                 in_row = 0;
             }
         }
-        if self.binary {
-            self.buf.push(b'\n');
-        } else if in_row > 0 {
+        // Binary blocks end with a newline; an ASCII block ends its last, partial row.
+        if self.binary || in_row > 0 {
             self.buf.push(b'\n');
         }
     }
@@ -340,7 +339,8 @@ pub fn vtk_volume(m: &VolumeMesh, binary: bool) -> Result<Vec<u8>, VolumeError> 
     out.line(&format!("CELLS {c} {size}"));
     out.cells(m);
     out.line(&format!("CELL_TYPES {c}"));
-    let per_cell = |f: fn(&CellBlock, u32) -> i32| m.cells.iter().flat_map(move |b| b.region.iter().map(move |&id| f(b, id)));
+    let per_cell =
+        |f: fn(&CellBlock, u32) -> i32| m.cells.iter().flat_map(move |b| b.region.iter().map(move |&id| f(b, id)));
     out.stream(per_cell(|b, _| i32::from(vtk_type(b.kind))), ROW);
 
     out.line(&format!("CELL_DATA {c}"));
