@@ -17,7 +17,7 @@ pub mod volume;
 pub use check::{check_closed_oriented, CheckError, SurfaceStats};
 pub use mesh::TriMesh;
 pub use names::Named;
-pub use tags::{FaceTag, Region, GMSH_VOLUME_OFFSET, MAX_FACE_ID};
+pub use tags::{Branch, FaceTag, Region, GMSH_VOLUME_OFFSET, MAX_FACE_ID};
 pub use tolerance::Tolerances;
 pub use volume::{CellBlock, CellKind, FaceBlock, FaceKind, VolumeMesh};
 

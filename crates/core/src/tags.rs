@@ -10,15 +10,43 @@
 //! regions under [`Region::gmsh_physical_id`] = [`GMSH_VOLUME_OFFSET`] + region id (lumen
 //! 1001, ilt 1002, intima 1003, media 1004, adventitia 1005, wall 1006, intima_ilt 1007). Face
 //! ids are 1..=6 (layer boundaries), 11..=72 (caps, `10 * region + 1` or `+ 2`, regions
-//! 1..=7) and 101..=106, 201..=206 (extensions), all below [`MAX_FACE_ID`] = 206 < 1000, so
+//! 1..=7), 101..=106, 201..=206 (extensions) and 311..=372 (a branch's outlet caps,
+//! `300 + 10 * region + branch`), all below [`MAX_FACE_ID`] = 372 < 1000, so
 //! the two ranges are disjoint (checked by the tests below). Entity tags (MSH 4.1) and
 //! elementary tags (MSH 2.2) of volumes stay the region id.
 
 /// Added to a region id to give its Gmsh physical volume id, above every face id.
 pub const GMSH_VOLUME_OFFSET: u32 = 1000;
 
-/// The largest id a [`FaceTag`] has (`OutletExtension(6)`).
-pub const MAX_FACE_ID: u32 = 206;
+/// The largest id a [`FaceTag`] has (`BranchOutlet(Region::IltIntima, Branch::RightIliac)`).
+pub const MAX_FACE_ID: u32 = 372;
+
+/// A daughter branch of a bifurcation, named as its outlet tags name it. Anatomical left is
+/// +x in the idealized frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Branch {
+    LeftIliac,
+    RightIliac,
+}
+
+impl Branch {
+    pub const ALL: [Branch; 2] = [Branch::LeftIliac, Branch::RightIliac];
+
+    /// 1 for the left iliac, 2 for the right: the last digit of its outlet tags' ids.
+    pub fn id(self) -> u32 {
+        match self {
+            Branch::LeftIliac => 1,
+            Branch::RightIliac => 2,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Branch::LeftIliac => "left_iliac",
+            Branch::RightIliac => "right_iliac",
+        }
+    }
+}
 
 /// A volume region of the aneurysm model, from the axis outwards.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -118,6 +146,9 @@ pub enum FaceTag {
     InletExtension(u8),
     /// The same on the extension after the outlet: id 200 + base, `<base>_outlet_extension`.
     OutletExtension(u8),
+    /// The outlet cap of region `r` at the end of a daughter branch: id 300 + 10 r + branch,
+    /// name `<region>_outlet_<branch>` (`lumen_outlet_left_iliac`).
+    BranchOutlet(Region, Branch),
 }
 
 impl FaceTag {
@@ -133,7 +164,14 @@ impl FaceTag {
             FaceTag::Outlet(r) => 10 * r.id() + 2,
             FaceTag::InletExtension(b) => 100 + b as u32,
             FaceTag::OutletExtension(b) => 200 + b as u32,
+            FaceTag::BranchOutlet(r, b) => 300 + 10 * r.id() + b.id(),
         }
+    }
+
+    /// Whether this is an end cap (an inlet or outlet, of the vessel or of a branch): a patch
+    /// where flow enters or leaves, not a wall.
+    pub fn is_cap(self) -> bool {
+        matches!(self, FaceTag::Inlet(_) | FaceTag::Outlet(_) | FaceTag::BranchOutlet(..))
     }
 
     /// The tag of this boundary surface where it runs along a flow extension.
@@ -162,6 +200,7 @@ impl FaceTag {
             FaceTag::OutletExtension(b) => {
                 format!("{}_outlet_extension", FaceTag::from_id(b as u32).map(|t| t.name()).unwrap_or_default())
             }
+            FaceTag::BranchOutlet(r, b) => format!("{}_outlet_{}", r.name(), b.name()),
         }
     }
 
@@ -182,6 +221,11 @@ impl FaceTag {
                 let b = (id - base) as u8;
                 return Some(if inlet { FaceTag::InletExtension(b) } else { FaceTag::OutletExtension(b) });
             }
+        }
+        if id > 300 {
+            let region = Region::from_id((id - 300) / 10)?;
+            let branch = Branch::ALL.into_iter().find(|b| b.id() == id % 10)?;
+            return Some(FaceTag::BranchOutlet(region, branch));
         }
         let region = Region::from_id(id / 10)?;
         match id % 10 {
@@ -209,6 +253,9 @@ mod tests {
         for r in Region::ALL {
             tags.push(FaceTag::Inlet(r));
             tags.push(FaceTag::Outlet(r));
+            for b in Branch::ALL {
+                tags.push(FaceTag::BranchOutlet(r, b));
+            }
             assert_eq!(Region::from_id(r.id()), Some(r));
         }
         for b in 1..=6 {
@@ -217,6 +264,8 @@ mod tests {
         }
         assert_eq!(FaceTag::InletExtension(1).name(), "lumen_wall_inlet_extension");
         assert_eq!(FaceTag::OuterWall.on_extension(false), FaceTag::OutletExtension(5));
+        assert_eq!(FaceTag::BranchOutlet(Region::Lumen, Branch::LeftIliac).name(), "lumen_outlet_left_iliac");
+        assert_eq!(FaceTag::BranchOutlet(Region::Wall, Branch::RightIliac).id(), 362);
         let mut ids: Vec<u32> = tags.iter().map(|t| t.id()).collect();
         for t in &tags {
             assert_eq!(FaceTag::from_id(t.id()), Some(*t));

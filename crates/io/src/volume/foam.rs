@@ -126,8 +126,8 @@ impl From<VolumeError> for FoamError {
 /// tube surfaces), which wall functions and `wallDist` recognise.
 pub fn patch_type(face_id: u32) -> &'static str {
     match FaceTag::from_id(face_id) {
-        Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)) | None => "patch",
-        Some(_) => "wall",
+        Some(t) if !t.is_cap() => "wall",
+        _ => "patch",
     }
 }
 

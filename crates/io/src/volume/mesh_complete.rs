@@ -155,7 +155,7 @@ pub fn domain_files(
 /// fluid's walls are the lumen wall and the solid's its inner and outer surfaces (the
 /// extensions' included).
 fn is_wall(id: u32) -> bool {
-    !matches!(FaceTag::from_id(id), Some(FaceTag::Inlet(_) | FaceTag::Outlet(_)))
+    !FaceTag::from_id(id).is_some_and(FaceTag::is_cap)
 }
 
 /// One surface file of a domain's faces: the nodes they use (ascending domain node order),

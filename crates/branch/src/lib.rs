@@ -1,0 +1,111 @@
+//! Branching vessels: the aorto-iliac bifurcation.
+//!
+//! The aorta is swept as before (`sweep::build_model`, every layer, thrombus and sac shape
+//! included) and cut at a ring of its straight, round end (the joint); from there a junction
+//! block takes over:
+//!
+//! 1. The lumen is an implicit surface ([`implicit`]): the aorta's and the daughters'
+//!    capsules joined by a round union, tangent-continuous, the carina rounded with the crotch
+//!    radius.
+//! 2. Its wall is sampled as three structured tubes glued along three arcs ([`tubes`]), with
+//!    the aorta's own rays at the joint, so the joint ring's vertices are the sweep's.
+//! 3. Every wall boundary is the lumen wall moved along its exact normal by the layer stack's
+//!    thickness at the joint: thickness along the normal is the request's at every vertex,
+//!    and layers cannot cross where the offset stays below the surface's concave radius
+//!    (checked: every offset triangle keeps its orientation).
+//! 4. Each region is the aorta's part of it (the sweep's triangles up to the joint) and the
+//!    block's tube triangles and outlet caps, on one vertex pool, so interfaces share vertices.
+//!
+//! Every region is then proved closed and oriented (`check_closed_oriented`) and the outer
+//! wall free of self-intersections (exact predicates), or the build fails with a
+//! [`BranchError`] that names the value and the limit.
+
+pub mod implicit;
+mod splice;
+pub mod tubes;
+
+pub use splice::attach;
+
+use aneumesh_core::Region;
+use glam::DVec3;
+
+/// The two common iliacs: lumen radius at the origin, angle from the aortic axis (degrees,
+/// in the plane of the aorta's section normal, the left one towards +normal), length from the
+/// bifurcation point along the axis; left first. The blend radius at the carina (and at the
+/// shoulders between aorta and daughters).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Iliacs {
+    pub radius: [f64; 2],
+    pub angle_deg: [f64; 2],
+    pub length: [f64; 2],
+    pub crotch_radius: f64,
+}
+
+/// Angles from the aortic axis the junction accepts, per daughter (degrees).
+pub const ANGLE_RANGE: (f64, f64) = (5.0, 80.0);
+
+/// The branched model: one vertex pool and the closed region surfaces on it, lumen first.
+#[derive(Clone, Debug)]
+pub struct Branched {
+    pub positions: Vec<DVec3>,
+    pub regions: Vec<BranchedRegion>,
+    pub summary: Summary,
+}
+
+/// One region's closed surface on the branched pool.
+#[derive(Clone, Debug)]
+pub struct BranchedRegion {
+    pub region: Region,
+    pub triangles: Vec<[u32; 3]>,
+    pub face_ids: Vec<u32>,
+}
+
+/// What the junction was built with, for the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// The bifurcation point (the aorta's axis at its end).
+    pub point: DVec3,
+    /// The daughters' unit directions, left then right.
+    pub directions: [DVec3; 2],
+    /// The aorta's arc length at the joint ring, where the junction block starts.
+    pub joint_s: f64,
+    /// The aorta's lumen radius at the junction.
+    pub aorta_radius: f64,
+    /// Where each daughter is an exact tube again (arc length from the point).
+    pub straight_from: [f64; 2],
+    /// Total wall thickness carried into the daughters.
+    pub wall_thickness: f64,
+    /// Rings of the block's tubes (aorta, left, right).
+    pub rings: [usize; 3],
+}
+
+/// Why a bifurcation could not be built: bad input (exit 2) or a geometry that cannot be
+/// built from valid numbers (exit 1).
+#[derive(Clone, Debug, PartialEq)]
+pub enum BranchError {
+    /// `field` = `value` is outside what the junction can take; `reason` says the limit.
+    Input { field: String, value: String, reason: String },
+    /// The junction came out invalid (an offset wall folding, surfaces meeting).
+    Geometry(String),
+}
+
+impl BranchError {
+    pub fn is_input(&self) -> bool {
+        matches!(self, BranchError::Input { .. })
+    }
+
+    fn input(field: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> BranchError {
+        BranchError::Input { field: field.into(), value: value.to_string(), reason: reason.into() }
+    }
+}
+
+impl std::fmt::Display for BranchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BranchError::Input { field, value, reason } => write!(f, "{field} = {value}: {reason}"),
+            BranchError::Geometry(m) => write!(f, "the bifurcation cannot be built: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for BranchError {}
