@@ -157,21 +157,25 @@ fn segment(p: DVec3, a: DVec3, b: DVec3, r: f64) -> (f64, DVec3) {
     (l - r, if l > 0.0 { d / l } else { ab.any_orthonormal_vector() })
 }
 
-/// The rolling-ball union of two signed distances a, b with radius `r`, for surfaces whose
-/// normals make the angle of cosine `c`: the outside (tissue) opened by a ball of radius r, so
-/// the concave corner gets a circular fillet of radius r in the plane across its edge. With
-/// u = r - a and v = r - b, the eroded tissue {a >= r, b >= r} is nearest along a face
-/// (distance u or v) or at its edge, at sqrt((u^2 + v^2 - 2 c u v) / (1 - c^2)); the value is
-/// r minus that distance. Where the nearest is a face the value is the other distance exactly,
-/// so a surface away from the corner (or where both coincide, c = 1) keeps its own distance
-/// function bit for bit. `c` is the cosine between the unit gradients `ga`, `gb`, which must be
-/// smooth (curvature jumps in the inputs would become creases here): the canals' are.
-pub fn round_union(a: f64, b: f64, r: f64, ga: DVec3, gb: DVec3) -> f64 {
+/// The rolling-ball union of two canals with radius `r` at `p`, linearised at `p`: the
+/// outside (tissue) opened by a ball of radius r, the canals taken as the planes of their
+/// distances and gradients there, so a concave corner gets a fillet of radius about r across
+/// its edge. With u = r - a, v = r - b and c the cosine between the gradients, the eroded tissue
+/// {a >= r, b >= r} is nearest along a face (distance u or v) or at its edge, at
+/// sqrt((u^2 + v^2 - 2 c u v) / (1 - c^2)); the value is r minus that distance. Where the
+/// nearest is a face the value is the other distance exactly, so a canal away from the corner
+/// (or where both coincide) keeps its own distance function bit for bit. The canals' distances
+/// and gradients are smooth (C2 spines), so the value is C1. (The exact opening has a crease
+/// where the edge of the eroded tissue curves more tightly than r, at the apex of a carina
+/// between diverging tubes; the linearised one stays smooth there.)
+pub fn round_union(p: DVec3, r: f64, ca: &Canal, cb: &Canal) -> f64 {
+    let (a, ga) = ca.eval(p);
+    let (b, gb) = cb.eval(p);
     let (u, v) = (r - a, r - b);
     // 1 - c from the difference of the unit normals, accurate where they are nearly parallel
     // (1 - ga . gb would cancel there, and the edge distance divides by it).
     let omc = (0.5 * (ga - gb).length_squared()).min(2.0);
-    // Parallel normals: one surface (both canals up the aorta), or two that do not meet.
+    // Outside both inflated canals, or one surface (both canals up the aorta).
     if (u <= 0.0 && v <= 0.0) || omc <= PARALLEL {
         return a.min(b);
     }
@@ -211,9 +215,7 @@ pub struct Lumen {
 impl Lumen {
     /// F at `p`: the canals joined with the crotch radius at the angle of their gradients.
     pub fn value(&self, p: DVec3) -> f64 {
-        let (a, ga) = self.canals[0].eval(p);
-        let (b, gb) = self.canals[1].eval(p);
-        round_union(a, b, self.crotch_radius, ga, gb)
+        round_union(p, self.crotch_radius, &self.canals[0], &self.canals[1])
     }
 
     /// F and grad F at `p`, the gradient by central differences (the blend's angle varies
@@ -251,7 +253,13 @@ impl Lumen {
     /// Moves `p` onto the surface along the normal at `p`: bracketed along that line, then
     /// bisected, so it cannot jump to another part of the surface further than `reach`.
     pub fn project(&self, p: DVec3, reach: f64) -> Option<DVec3> {
+        self.level(p, 0.0, reach)
+    }
+
+    /// Moves `p` onto the level set F = `t` along the normal at `p` (as [`Lumen::project`]).
+    pub fn level(&self, p: DVec3, t: f64, reach: f64) -> Option<DVec3> {
         let (f, g) = self.eval(p);
+        let f = f - t;
         let g = g.normalize_or_zero();
         if f == 0.0 {
             return Some(p);
@@ -262,14 +270,14 @@ impl Lumen {
         let mut lo = 0.0;
         let mut hi = step;
         let same_side = |v: f64| if f > 0.0 { v > 0.0 } else { v < 0.0 };
-        while same_side(self.value(p + hi * dir)) {
+        while same_side(self.value(p + hi * dir) - t) {
             lo = hi;
             hi += step;
             if hi > reach {
                 return None;
             }
         }
-        Some(p + bisect(|t| self.value(p + t * dir), lo, hi) * dir)
+        Some(p + bisect(|s| self.value(p + s * dir) - t, lo, hi) * dir)
     }
 }
 
@@ -331,19 +339,23 @@ mod tests {
     }
 
     #[test]
-    fn the_carina_is_a_circle_of_the_crotch_radius() {
-        // Two half-spaces meeting at any angle: the fillet's points are r from the centre of
-        // the ball that touches both faces.
-        for deg in [30.0f64, 60.0, 90.0, 130.0] {
-            let t = deg.to_radians();
-            let (ga, gb) = (DVec3::X, DVec3::new(t.cos(), t.sin(), 0.0));
-            let f = |p: DVec3| round_union(p.dot(ga), p.dot(gb), 2.0, ga, gb);
-            let bis = (ga + gb).normalize();
-            let centre = bis * (2.0 / bis.dot(ga));
-            for k in 0..16 {
-                let dir = (-(ga.lerp(gb, k as f64 / 15.0))).normalize();
-                assert!(f(centre + 2.0 * dir).abs() < 1e-9, "{deg}: {k}");
-            }
+    fn the_fillet_between_two_tubes_is_smooth_and_filled() {
+        // Two parallel tubes of radius 1, axes 3 apart: the union is filled between them on the
+        // mid-plane (a ball of radius 2 cannot pass between them), each tube keeps its own
+        // distance away from the gap, and the value is C1 across the mid-plane.
+        let tube = |x: f64| {
+            let a = DVec3::new(x, 0.0, -50.0);
+            let b = DVec3::new(x, 0.0, 50.0);
+            Canal::new(a, DVec3::new(x, 0.0, -10.0), DVec3::new(x, 0.0, 10.0), b, 1.0, 1.0)
+        };
+        let (ca, cb) = (tube(-1.5), tube(1.5));
+        let f = |p: DVec3| round_union(p, 2.0, &ca, &cb);
+        assert!(f(DVec3::new(0.0, 0.5, 0.0)) < 0.0);
+        assert_eq!(f(DVec3::new(-2.5, 0.0, 0.0)), ca.eval(DVec3::new(-2.5, 0.0, 0.0)).0);
+        let h = 1e-5;
+        for y in [0.6, 1.0] {
+            let slope = |x: f64| (f(DVec3::new(x + h, y, 0.0)) - f(DVec3::new(x - h, y, 0.0))) / (2.0 * h);
+            assert!(slope(0.0).abs() < 1e-6 && (slope(1e-3) - slope(-1e-3)).abs() < 1e-2, "{y}");
         }
     }
 

@@ -23,6 +23,7 @@
 pub mod implicit;
 mod splice;
 pub mod tubes;
+mod walls;
 
 pub use splice::attach;
 

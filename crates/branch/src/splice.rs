@@ -257,8 +257,6 @@ struct Block<'a> {
     distinct: Vec<usize>,
     /// Offset positions of the new points: `points[i * nd + d]`.
     points: Vec<DVec3>,
-    /// Lumen normal of each new grid point.
-    normals: Vec<DVec3>,
     base: u32,
 }
 
@@ -274,16 +272,17 @@ impl<'a> Block<'a> {
                 offs.push(offsets[b]);
             }
         }
-        let normals: Vec<DVec3> = grid.points.iter().map(|&p| lumen.normal(p)).collect();
+        let carried = crate::walls::offsets(lumen, &grid.points, &offs[1..]);
         let mut points = Vec::with_capacity(grid.points.len() * offs.len());
-        for (p, nrm) in grid.points.iter().zip(&normals) {
-            points.extend(offs.iter().map(|&c| if c == 0.0 { *p } else { *p + c * *nrm }));
+        for (i, p) in grid.points.iter().enumerate() {
+            points.push(*p);
+            points.extend_from_slice(&carried[i * (offs.len() - 1)..(i + 1) * (offs.len() - 1)]);
         }
         let base = u32::try_from(model.positions().len())
             .ok()
             .filter(|b| (*b as usize).checked_add(points.len()).is_some_and(|t| t < u32::MAX as usize))
             .ok_or_else(|| BranchError::Geometry("more vertices than 32-bit ids hold".into()))?;
-        Ok(Block { grid, k_joint, distinct, points, normals, base })
+        Ok(Block { grid, k_joint, distinct, points, base })
     }
 
     fn nd(&self) -> usize {

@@ -12,7 +12,7 @@ fn aorta(p: &IdealizedParams, set: RegionSet) -> Model {
 }
 
 fn iliacs() -> Iliacs {
-    Iliacs { radius: [3.5, 3.5], angle_deg: [25.0, 25.0], length: [40.0, 40.0], crotch_radius: 6.0 }
+    Iliacs { radius: [3.5, 3.5], angle_deg: [25.0, 25.0], length: [40.0, 40.0], crotch_radius: 3.5 }
 }
 
 fn mesh(b: &Branched, i: usize) -> TriMesh {
