@@ -88,6 +88,67 @@ pub struct Idealized {
     /// Which regions to write.
     #[serde(with = "serde_named")]
     pub regions: RegionSet,
+    /// The iliac bifurcation at the aorta's end (`--iliacs`); `None` for the unbranched tube.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub iliacs: Option<IliacsRequest>,
+}
+
+/// `--iliacs` and its options: two common iliacs in the plane of x and the axis (the left one
+/// towards +x), starting where the aorta ends. Unset values take the defaults below; a side's
+/// own value overrides the shared one. Lengths in mm, angles in degrees.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IliacsRequest {
+    /// Lumen radius at the iliacs' origin (default 0.7 x `radius_nondilated`).
+    pub iliac_radius: Option<f64>,
+    pub iliac_radius_left: Option<f64>,
+    pub iliac_radius_right: Option<f64>,
+    /// The full angle between the two iliac axes (default 50).
+    pub iliac_angle: Option<f64>,
+    /// One iliac's angle from the aortic axis (default half of `iliac_angle`).
+    pub iliac_angle_left: Option<f64>,
+    pub iliac_angle_right: Option<f64>,
+    /// Length of each iliac from the bifurcation point along its axis (default 40).
+    pub iliac_length: Option<f64>,
+    /// Radius of the rounding at the carina (default: the wall's thickness plus a quarter of
+    /// the smaller iliac radius).
+    pub crotch_radius: Option<f64>,
+}
+
+/// The default iliac radius as a share of the aorta's lumen radius at the necks.
+pub const ILIAC_RADIUS_SHARE: f64 = 0.7;
+/// The default full angle between the iliacs (degrees) and their length (mm).
+pub const ILIAC_ANGLE: f64 = 50.0;
+pub const ILIAC_LENGTH: f64 = 40.0;
+
+impl IliacsRequest {
+    /// The values as (flag name, value) pairs, in flag order.
+    pub fn values(&self) -> [(&'static str, Option<f64>); 8] {
+        [
+            ("iliac_radius", self.iliac_radius),
+            ("iliac_radius_left", self.iliac_radius_left),
+            ("iliac_radius_right", self.iliac_radius_right),
+            ("iliac_angle", self.iliac_angle),
+            ("iliac_angle_left", self.iliac_angle_left),
+            ("iliac_angle_right", self.iliac_angle_right),
+            ("iliac_length", self.iliac_length),
+            ("crotch_radius", self.crotch_radius),
+        ]
+    }
+
+    /// The junction's parameters, with the defaults filled in; `neck_radius` is the aorta's
+    /// lumen radius at the necks.
+    pub fn resolve(&self, neck_radius: f64) -> branch::Iliacs {
+        let r = self.iliac_radius.unwrap_or(ILIAC_RADIUS_SHARE * neck_radius);
+        let half = 0.5 * self.iliac_angle.unwrap_or(ILIAC_ANGLE);
+        let l = self.iliac_length.unwrap_or(ILIAC_LENGTH);
+        branch::Iliacs {
+            radius: [self.iliac_radius_left.unwrap_or(r), self.iliac_radius_right.unwrap_or(r)],
+            angle_deg: [self.iliac_angle_left.unwrap_or(half), self.iliac_angle_right.unwrap_or(half)],
+            length: [l, l],
+            crotch_radius: self.crotch_radius,
+        }
+    }
 }
 
 impl Idealized {

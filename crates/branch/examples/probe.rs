@@ -7,7 +7,7 @@ fn main() {
     let rc: f64 = std::env::args().nth(1).map(|a| a.parse().unwrap()).unwrap_or(4.5);
     let l: f64 = std::env::args().nth(2).map(|a| a.parse().unwrap()).unwrap_or(10.0);
     let canal = |d: DVec3| Canal::new(DVec3::new(0.0, 0.0, -100.0), b - l * DVec3::Z, b + l * d, b + 60.0 * d, 5.0, 3.5);
-    let m = Lumen { canals: [canal(DVec3::new(s, 0.0, c)), canal(DVec3::new(-s, 0.0, c))], crotch_radius: rc, scale: 5.0 };
+    let m = Lumen { canals: [canal(DVec3::new(s, 0.0, c)), canal(DVec3::new(-s, 0.0, c))], crotch_radius: rc, scale: 5.0, turn_length: 10.0 };
     println!("concave radius of the turn {:.3}", m.canals[0].concave_radius());
     for i in 0..60 {
         let z = 88.0 + 0.5 * i as f64;

@@ -210,6 +210,8 @@ pub struct Lumen {
     pub crotch_radius: f64,
     /// A length of the model's size, for the gradient's step.
     pub scale: f64,
+    /// How far before and after the point each spine turns.
+    pub turn_length: f64,
 }
 
 impl Lumen {
@@ -281,22 +283,49 @@ impl Lumen {
     }
 }
 
-/// The root of `f` in [lo, hi] (f(lo) and f(hi) of opposite signs) to round-off: 200 halvings
-/// at most, stopping when the midpoint no longer moves.
+/// The root of `f` in [lo, hi] (f(lo) and f(hi) of opposite signs) to round-off, by regula
+/// falsi with the Illinois modification (superlinear, and never leaving the bracket): stops
+/// when the bracket no longer shrinks or f is zero, after 200 steps at most.
 fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let below = f(lo) < 0.0;
+    let (mut flo, mut fhi) = (f(lo), f(hi));
+    let mut side = 0i8;
     for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
+        if flo == 0.0 {
+            return lo;
         }
-        if (f(mid) < 0.0) == below {
-            lo = mid;
+        if fhi == 0.0 {
+            return hi;
+        }
+        let mut x = (lo * fhi - hi * flo) / (fhi - flo);
+        // A secant point outside the open bracket (round-off) becomes the midpoint.
+        if !(x > lo && x < hi) {
+            x = 0.5 * (lo + hi);
+            if !(x > lo && x < hi) {
+                break;
+            }
+        }
+        let fx = f(x);
+        if (fx < 0.0) == (flo < 0.0) {
+            lo = x;
+            flo = fx;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
         } else {
-            hi = mid;
+            hi = x;
+            fhi = fx;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
         }
     }
-    0.5 * (lo + hi)
+    if flo.abs() <= fhi.abs() {
+        lo
+    } else {
+        hi
+    }
 }
 
 #[cfg(test)]
@@ -307,7 +336,7 @@ mod tests {
         let b = DVec3::new(0.0, 0.0, 100.0);
         let (s, c) = 25f64.to_radians().sin_cos();
         let canal = |d: DVec3| Canal::new(DVec3::new(0.0, 0.0, -100.0), b - 10.0 * DVec3::Z, b + 10.0 * d, b + 60.0 * d, 5.0, 3.5);
-        Lumen { canals: [canal(DVec3::new(s, 0.0, c)), canal(DVec3::new(-s, 0.0, c))], crotch_radius: rc, scale: 5.0 }
+        Lumen { canals: [canal(DVec3::new(s, 0.0, c)), canal(DVec3::new(-s, 0.0, c))], crotch_radius: rc, scale: 5.0, turn_length: 10.0 }
     }
 
     #[test]

@@ -32,14 +32,19 @@ use glam::DVec3;
 
 /// The two common iliacs: lumen radius at the origin, angle from the aortic axis (degrees,
 /// in the plane of the aorta's section normal, the left one towards +normal), length from the
-/// bifurcation point along the axis; left first. The blend radius at the carina (and at the
-/// shoulders between aorta and daughters).
+/// bifurcation point along the axis; left first. The rounding radius at the carina (by default
+/// the wall's thickness plus a quarter of the smaller iliac radius).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Iliacs {
     pub radius: [f64; 2],
     pub angle_deg: [f64; 2],
     pub length: [f64; 2],
-    pub crotch_radius: f64,
+    pub crotch_radius: Option<f64>,
+}
+
+/// The default crotch radius for a wall of thickness `wall` and iliacs of radii `radius`.
+pub fn default_crotch_radius(wall: f64, radius: [f64; 2]) -> f64 {
+    wall + 0.25 * radius[0].min(radius[1])
 }
 
 /// Angles from the aortic axis the junction accepts, per daughter (degrees).
@@ -76,6 +81,11 @@ pub struct Summary {
     pub straight_from: [f64; 2],
     /// Total wall thickness carried into the daughters.
     pub wall_thickness: f64,
+    /// The crotch radius used.
+    pub crotch_radius: f64,
+    /// The spine's length from the aorta's axis to each iliac's (where the turn starts before
+    /// the point and ends after it).
+    pub turn_length: f64,
     /// Rings of the block's tubes (aorta, left, right).
     pub rings: [usize; 3],
 }

@@ -15,7 +15,7 @@ const STRAIGHT_TOL: f64 = 1e-9;
 
 /// Ends the aorta of `model` in the bifurcation `iliacs` (crate docs), with rings about
 /// `spacing` apart along the junction and the daughters.
-pub fn attach(model: &Model, iliacs: &Iliacs, spacing: f64) -> Result<Branched, BranchError> {
+pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branched, BranchError> {
     let n = model.segments();
     if n % 4 != 0 {
         return Err(BranchError::input(
@@ -32,7 +32,12 @@ pub fn attach(model: &Model, iliacs: &Iliacs, spacing: f64) -> Result<Branched, 
     let r_aorta = model.radius(last, 0, 0);
     let offsets: Vec<f64> = (0..nb).map(|b| model.radius(last, b, 0) - r_aorta).collect();
     let wall = offsets[nb - 1];
+    let crotch = iliacs.crotch_radius.unwrap_or_else(|| crate::default_crotch_radius(wall, iliacs.radius));
+    let iliacs = &Iliacs { crotch_radius: Some(crotch), ..iliacs.clone() };
     check_iliacs(iliacs, r_aorta, wall)?;
+    // Rings along the junction about as far apart as the edge length asks, and never more than
+    // three times the spacing around (the tubes' quads stay within an aspect of 3).
+    let spacing = edge_length.min(3.0 * std::f64::consts::TAU * r_aorta / n as f64);
     let directions = [0, 1].map(|i| {
         let (s, c) = iliacs.angle_deg[i].to_radians().sin_cos();
         let side = if i == 0 { 1.0 } else { -1.0 };
@@ -79,6 +84,8 @@ pub fn attach(model: &Model, iliacs: &Iliacs, spacing: f64) -> Result<Branched, 
         aorta_radius: r_aorta,
         straight_from,
         wall_thickness: wall,
+        crotch_radius: crotch,
+        turn_length: lumen.turn_length,
         rings: [0, 1, 2].map(|t| grid.tubes[t].rings.len()),
     };
     block.check_offsets(model)?;
@@ -122,7 +129,7 @@ fn check_iliacs(iliacs: &Iliacs, r_aorta: f64, wall: f64) -> Result<(), BranchEr
             ));
         }
     }
-    let rc = iliacs.crotch_radius;
+    let rc = iliacs.crotch_radius.unwrap_or(f64::NAN);
     if !(rc.is_finite() && rc > wall && rc <= 4.0 * r_aorta) {
         return Err(BranchError::input(
             "crotch_radius",
@@ -152,7 +159,8 @@ fn lumen(point: DVec3, t: DVec3, d: [DVec3; 2], r_aorta: f64, wall: f64, iliacs:
     for _ in 0..12 {
         let canals = [canal(0, l), canal(1, l)];
         if canals.iter().all(|c| c.concave_radius() >= need) {
-            return Ok(Lumen { canals, crotch_radius: iliacs.crotch_radius, scale: r_aorta });
+            let crotch_radius = iliacs.crotch_radius.unwrap_or(f64::NAN);
+            return Ok(Lumen { canals, crotch_radius, scale: r_aorta, turn_length: l });
         }
         l *= 1.25;
     }
@@ -484,6 +492,8 @@ fn placeholder_summary() -> Summary {
         aorta_radius: 0.0,
         straight_from: [0.0; 2],
         wall_thickness: 0.0,
+        crotch_radius: 0.0,
+        turn_length: 0.0,
         rings: [0; 3],
     }
 }

@@ -16,6 +16,7 @@
 
 use crate::implicit::Lumen;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// A lumen-wall vertex of the junction: a vertex of the aorta's joint ring (ray j), or a new
 /// one (index into [`Grid::points`]).
@@ -233,16 +234,21 @@ fn blend_tube(
     let longest = a.iter().zip(&b).map(|(p, q)| (*q - *p).length()).fold(0.0, f64::max);
     let m = (longest / layout.spacing).ceil().max(1.0) as usize;
     let reach = lumen.scale;
-    let mut rings = vec![from.to_vec()];
-    for k in 1..m {
-        let w = k as f64 / m as f64;
-        let first = points.len();
-        for j in 0..n {
-            let guess = a[j].lerp(b[j], w);
-            let p = lumen
+    // Every interior point at once (rings 1..m, rays in order), each projected on its own.
+    let projected: Vec<Result<DVec3, GridError>> = (n..m * n)
+        .into_par_iter()
+        .map(|i| {
+            let guess = a[i % n].lerp(b[i % n], (i / n) as f64 / m as f64);
+            lumen
                 .project(guess, reach)
-                .ok_or_else(|| GridError(format!("a point between the junction's rings ({guess}) has no nearby lumen wall")))?;
-            points.push(p);
+                .ok_or_else(|| GridError(format!("a point between the junction's rings ({guess}) has no nearby lumen wall")))
+        })
+        .collect();
+    let mut rings = vec![from.to_vec()];
+    for ring in projected.chunks(n) {
+        let first = points.len();
+        for p in ring {
+            points.push(p.clone()?);
         }
         rings.push((first..first + n).map(Node::New).collect());
     }

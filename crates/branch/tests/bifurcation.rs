@@ -12,7 +12,7 @@ fn aorta(p: &IdealizedParams, set: RegionSet) -> Model {
 }
 
 fn iliacs() -> Iliacs {
-    Iliacs { radius: [3.5, 3.5], angle_deg: [25.0, 25.0], length: [40.0, 40.0], crotch_radius: 3.5 }
+    Iliacs { radius: [3.5, 3.5], angle_deg: [25.0, 25.0], length: [40.0, 40.0], crotch_radius: None }
 }
 
 fn mesh(b: &Branched, i: usize) -> TriMesh {
@@ -67,7 +67,7 @@ fn default_bifurcation_is_closed_layered_and_tagged() {
 #[test]
 fn crotch_radius_below_the_wall_is_refused() {
     let model = aorta(&IdealizedParams::default(), RegionSet::Layered);
-    let e = attach(&model, &Iliacs { crotch_radius: 2.5, ..iliacs() }, 0.84).unwrap_err();
+    let e = attach(&model, &Iliacs { crotch_radius: Some(2.5), ..iliacs() }, 0.84).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("crotch_radius = 2.5"), "{e}");
     let e = attach(&model, &Iliacs { radius: [6.0, 3.5], ..iliacs() }, 0.84).unwrap_err();
     assert!(matches!(&e, BranchError::Input { field, .. } if field == "iliac_radius_left"), "{e}");
