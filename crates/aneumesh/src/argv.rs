@@ -30,6 +30,12 @@ pub(crate) fn model(a: &mut Vec<String>, m: &ModelRequest) {
             if p.regions != Default::default() {
                 push(a, "regions", p.regions.name());
             }
+            if let Some(il) = &p.iliacs {
+                push_flag(a, "iliacs", true);
+                for (k, v) in il.values() {
+                    push_opt(a, k, v);
+                }
+            }
         }
         ModelRequest::Sections(s) => push(a, "config", &s.label),
         ModelRequest::Patient(p) => {

@@ -56,6 +56,16 @@ impl From<sweep::SweepError> for Error {
     }
 }
 
+impl From<branch::BranchError> for Error {
+    fn from(e: branch::BranchError) -> Self {
+        if e.is_input() {
+            Error::Input(short_numbers(&e.to_string()))
+        } else {
+            Error::Geometry(short_numbers(&e.to_string()))
+        }
+    }
+}
+
 impl From<tetmesh::MeshError> for Error {
     fn from(e: tetmesh::MeshError) -> Self {
         if e.is_input() {

@@ -33,6 +33,7 @@
 
 pub mod accuracy;
 mod argv;
+mod branched;
 pub mod budget;
 mod cad;
 mod cases;
@@ -59,7 +60,7 @@ pub use names::Named;
 pub use pipeline::{build, build_here, thread_pool, Build, OutDir, RegionSurface, MAX_THREADS};
 pub use report::Report;
 pub use request::{
-    Format, Idealized, InpHexType, ModelRequest, Options, Patient, PatientSources, Request, Sections, SimVascular,
+    Format, Idealized, IliacsRequest, InpHexType, ModelRequest, Options, Patient, PatientSources, Request, Sections, SimVascular,
     SvSection, Units, Vmtk, VMTK_RADIUS_ARRAY,
 };
 /// What a patient's area profiles are read against.

@@ -180,9 +180,16 @@ pub fn build_here(req: &Request) -> Result<Build> {
             }
         },
     };
+    let iliacs = match &req.model {
+        ModelRequest::Idealized(p) => p.iliacs.as_ref(),
+        _ => None,
+    };
+    if iliacs.is_some() {
+        crate::branched::check_options(o, &o.formats())?;
+    }
     let case = apply_extensions(case, o)?;
     let t_loft = t0.elapsed();
-    layered(&case, o, &tol, t0, t_loft)
+    layered(&case, iliacs, o, &tol, t0, t_loft)
 }
 
 /// Checks shared by all modes that the types cannot express.
@@ -383,8 +390,16 @@ fn formats(o: &Options) -> Result<Vec<Format>> {
     Ok(formats)
 }
 
-/// The lofted pipeline: sampling, optional volume mesh, encoding, report, preview.
-fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Duration) -> Result<Build> {
+/// The lofted pipeline: sampling (ended in the iliac bifurcation when asked), optional volume
+/// mesh, encoding, report, preview.
+fn layered(
+    case: &Case,
+    iliacs: Option<&crate::request::IliacsRequest>,
+    o: &Options,
+    tol: &Tolerances,
+    t0: Instant,
+    t_loft: Duration,
+) -> Result<Build> {
     let res = resolution(o);
     let mut volume_opts = o.volume.map(|kind| volume_options(o, kind)).transpose()?;
     check_memory(case, o, &res, volume_opts.as_ref())?;
@@ -411,16 +426,13 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     let t_volume = t0.elapsed();
 
     let mut out = OutputSet::new();
-    let surfaces: Vec<RegionSurface> = (0..model.regions().len())
-        .into_par_iter()
-        .map(|i| {
-            let (mesh, pool_ids) = model.region_mesh(i);
-            let region = model.regions()[i].region;
-            let global_node_ids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
-            let name = case.names.file_name(region).to_string();
-            RegionSurface { name, region: region.name().to_string(), mesh, global_node_ids }
-        })
-        .collect();
+    let (branched, surfaces) = match iliacs {
+        Some(il) => {
+            let (b, s) = crate::branched::surfaces(case, &model, il, o)?;
+            (Some(b), s)
+        }
+        None => (None, region_surfaces(case, &model)),
+    };
     // `volume_regions`: the part every volume format writes (the report keeps the whole).
     let written = match &volume {
         Some(vm) => crate::regions::written(o.volume_regions.as_deref(), vm, case.names)?,
@@ -459,6 +471,9 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         times: [t_loft, t_sample, t_volume, t_encode],
     })?;
     report.warnings.extend(warnings);
+    if let Some(b) = &branched {
+        crate::branched::amend(&mut report, b, &surfaces);
+    }
     if let (Some((w, keep)), Some(Some(vr))) = (&written, report.volume_mesh.as_mut()) {
         vr.written = Some(report::written_volume(w, keep, case.names));
     }
@@ -476,6 +491,20 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     report.warnings.extend(crate::accuracy::volume_error_warnings(&report.regions));
     out.add("report.json", report.to_json().into_bytes());
     Ok(Build { report, surfaces, volume, out })
+}
+
+/// The sampled model's region surfaces, with `GlobalNodeID`s from its pool.
+fn region_surfaces(case: &Case, model: &sweep::Model) -> Vec<RegionSurface> {
+    (0..model.regions().len())
+        .into_par_iter()
+        .map(|i| {
+            let (mesh, pool_ids) = model.region_mesh(i);
+            let region = model.regions()[i].region;
+            let global_node_ids: Vec<u32> = pool_ids.iter().map(|&v| v + 1).collect();
+            let name = case.names.file_name(region).to_string();
+            RegionSurface { name, region: region.name().to_string(), mesh, global_node_ids }
+        })
+        .collect()
 }
 
 /// Warnings for options that a run takes but that change nothing or not what they seem to: the

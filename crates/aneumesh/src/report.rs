@@ -48,6 +48,9 @@ pub struct Report {
     pub solids: Option<Vec<SolidReport>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interfaces: Option<Vec<InterfaceReport>>,
+    /// The iliac bifurcation of a branched model (`--iliacs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bifurcation: Option<BifurcationReport>,
     pub warnings: Vec<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preview: Option<String>,
@@ -119,6 +122,34 @@ pub struct RegionReport {
     pub cad_kind: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cad_max_deviation_mm: Option<f64>,
+}
+
+/// The iliac bifurcation: where it is, how it was built, and each branch.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)] // the README documents report.json key by key
+pub struct BifurcationReport {
+    pub point: [f64; 3],
+    pub angle_between_deg: f64,
+    pub joint_arc_length: f64,
+    pub aorta_radius: f64,
+    pub crotch_radius: f64,
+    pub turn_length: f64,
+    pub wall_thickness: f64,
+    pub lumen_wall_max_normal_angle_deg: f64,
+    pub branches: Vec<BranchReport>,
+}
+
+/// One daughter branch of a bifurcation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct BranchReport {
+    pub name: String,
+    pub direction: [f64; 3],
+    pub angle_from_aorta_deg: f64,
+    pub radius: f64,
+    pub length: f64,
+    pub outlet_center: [f64; 3],
+    pub outlet_lumen_area: f64,
 }
 
 /// One face tag of a region.
@@ -459,6 +490,7 @@ pub(crate) fn layered(m: &Measured) -> crate::Result<Report> {
         volume_mesh: Some(volume_mesh),
         solids: None,
         interfaces: None,
+        bifurcation: None,
         warnings: warnings(case),
         preview: None,
         timings_ms: BTreeMap::from([

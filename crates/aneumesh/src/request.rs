@@ -101,12 +101,15 @@ pub struct Idealized {
 pub struct IliacsRequest {
     /// Lumen radius at the iliacs' origin (default 0.7 x `radius_nondilated`).
     pub iliac_radius: Option<f64>,
+    /// The left iliac's own radius.
     pub iliac_radius_left: Option<f64>,
+    /// The right iliac's own radius.
     pub iliac_radius_right: Option<f64>,
     /// The full angle between the two iliac axes (default 50).
     pub iliac_angle: Option<f64>,
-    /// One iliac's angle from the aortic axis (default half of `iliac_angle`).
+    /// The left iliac's angle from the aortic axis (default half of `iliac_angle`).
     pub iliac_angle_left: Option<f64>,
+    /// The right iliac's angle from the aortic axis (default half of `iliac_angle`).
     pub iliac_angle_right: Option<f64>,
     /// Length of each iliac from the bifurcation point along its axis (default 40).
     pub iliac_length: Option<f64>,

@@ -1163,6 +1163,7 @@ fn encode(
                 })
                 .collect(),
         ),
+        bifurcation: None,
         warnings: c.warnings.clone(),
         preview: None,
         timings_ms: BTreeMap::new(),

@@ -228,6 +228,22 @@ impl Lumen {
         (self.value(p), DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z)))
     }
 
+    /// The normal at lumen-wall point `p` when, at every thickness of `levels`, the union is
+    /// one canal's own distance along that canal's normal (the canals coinciding up the aorta,
+    /// or the face case of the union, which returns the nearer canal's distance bit for bit):
+    /// the wall's flow line is then the straight segment along the canal's gradient. `None`
+    /// near the crotch.
+    pub fn straight_normal(&self, p: DVec3, levels: &[f64]) -> Option<DVec3> {
+        let (a, ga) = self.canals[0].eval(p);
+        let (b, gb) = self.canals[1].eval(p);
+        let (canal, n) = if a <= b { (&self.canals[0], ga) } else { (&self.canals[1], gb) };
+        let own = |q: DVec3| {
+            let (c, g) = canal.eval(q);
+            self.value(q) == c && (g - n).length() <= 1e-12
+        };
+        (own(p) && levels.iter().all(|&t| own(p + t * n))).then_some(n)
+    }
+
     /// The unit outward normal at `p`.
     pub fn normal(&self, p: DVec3) -> DVec3 {
         self.eval(p).1.normalize_or_zero()

@@ -64,6 +64,9 @@ pub struct BranchedRegion {
     pub region: Region,
     pub triangles: Vec<[u32; 3]>,
     pub face_ids: Vec<u32>,
+    /// The first of the junction block's triangles: those before it are the aorta's sweep up to
+    /// the joint ring.
+    pub junction_from: usize,
 }
 
 /// What the junction was built with, for the report.
@@ -71,8 +74,12 @@ pub struct BranchedRegion {
 pub struct Summary {
     /// The bifurcation point (the aorta's axis at its end).
     pub point: DVec3,
-    /// The daughters' unit directions, left then right.
+    /// The daughters' unit directions, left then right, and the aorta's flow direction.
     pub directions: [DVec3; 2],
+    pub aorta_tangent: DVec3,
+    /// The iliacs' radii and lengths, left then right.
+    pub radii: [f64; 2],
+    pub lengths: [f64; 2],
     /// The aorta's arc length at the joint ring, where the junction block starts.
     pub joint_s: f64,
     /// The aorta's lumen radius at the junction.

@@ -35,9 +35,12 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
     let crotch = iliacs.crotch_radius.unwrap_or_else(|| crate::default_crotch_radius(wall, iliacs.radius));
     let iliacs = &Iliacs { crotch_radius: Some(crotch), ..iliacs.clone() };
     check_iliacs(iliacs, r_aorta, wall)?;
-    // Rings along the junction about as far apart as the edge length asks, and never more than
-    // three times the spacing around (the tubes' quads stay within an aspect of 3).
-    let spacing = edge_length.min(3.0 * std::f64::consts::TAU * r_aorta / n as f64);
+    // Rings through the junction as far apart as the rays around the narrower iliac (the
+    // fillets curve both ways), along the straight iliacs at most three times the spacing
+    // around (quads within an aspect of 3), and never more than the edge length.
+    let around = std::f64::consts::TAU * iliacs.radius[0].min(iliacs.radius[1]) / n as f64;
+    let spacing = edge_length.min(around);
+    let straight_spacing = edge_length.min(3.0 * around);
     let directions = [0, 1].map(|i| {
         let (s, c) = iliacs.angle_deg[i].to_radians().sin_cos();
         let side = if i == 0 { 1.0 } else { -1.0 };
@@ -52,7 +55,7 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
     let straight_from = [0, 1].map(|i| straight_from(&lumen, point, directions[i], iliacs, i, frame.binormal, n));
 
     for i in 0..2 {
-        let need = straight_from[i] + spacing;
+        let need = straight_from[i] + straight_spacing;
         if iliacs.length[i] < need {
             return Err(BranchError::input(
                 &side_field("iliac_length", i),
@@ -72,14 +75,25 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
         straight_from,
         n,
         spacing,
+        straight_spacing,
     };
     let joint: Vec<DVec3> = (0..n).map(|j| model.positions()[model.vid(k_joint, 0, j) as usize]).collect();
+    let clock = std::time::Instant::now();
     let grid = tubes::build(&lumen, &layout, &joint).map_err(|e| BranchError::Geometry(e.0))?;
+    let t_grid = clock.elapsed();
     let block = Block::new(model, &lumen, &grid, &offsets, k_joint)?;
-    let mut branched = block.assemble(model, &layout)?;
+    let t_walls = clock.elapsed();
+    let mut branched = block.assemble(model)?;
+    let t_assemble = clock.elapsed();
+    if std::env::var_os("BRANCH_TIMES").is_some() {
+        eprintln!("grid {t_grid:?} walls {t_walls:?} assemble {t_assemble:?}");
+    }
     branched.summary = Summary {
         point,
         directions,
+        aorta_tangent: frame.tangent,
+        radii: iliacs.radius,
+        lengths: iliacs.length,
         joint_s: model.rings()[k_joint],
         aorta_radius: r_aorta,
         straight_from,
@@ -90,6 +104,9 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
     };
     block.check_offsets(model)?;
     check(&branched)?;
+    if std::env::var_os("BRANCH_TIMES").is_some() {
+        eprintln!("checks {:?}", clock.elapsed());
+    }
     Ok(branched)
 }
 
@@ -327,7 +344,7 @@ impl<'a> Block<'a> {
     }
 
     /// The whole branched model: the sweep's triangles up to the joint and the block's.
-    fn assemble(&self, model: &Model, layout: &Layout) -> Result<Branched, BranchError> {
+    fn assemble(&self, model: &Model) -> Result<Branched, BranchError> {
         let tags: Vec<FaceTag> = (0..self.distinct.len())
             .map(|b| model.stack().boundary_tag(b))
             .collect::<Result<_, _>>()
@@ -346,6 +363,7 @@ impl<'a> Block<'a> {
                     face_ids.push(f);
                 }
             }
+            let junction_from = triangles.len();
             let (hi, lo) = (ri, ri.checked_sub(1));
             let absent = lo.is_some_and(|lo| self.distinct[lo] == self.distinct[hi]);
             if !absent {
@@ -363,11 +381,11 @@ impl<'a> Block<'a> {
                 }
                 for (i, branch) in Branch::ALL.into_iter().enumerate() {
                     let tag = FaceTag::BranchOutlet(surface.region, branch).id();
-                    self.outlet_cap(model, layout, i, (lo, hi), &mut positions, &mut triangles)?;
+                    self.outlet_cap(model, i, (lo, hi), &mut positions, &mut triangles)?;
                     face_ids.resize(triangles.len(), tag);
                 }
             }
-            regions.push(BranchedRegion { region: surface.region, triangles, face_ids });
+            regions.push(BranchedRegion { region: surface.region, triangles, face_ids, junction_from });
         }
         let (positions, regions) = compact(positions, regions);
         Ok(Branched { positions, regions, summary: placeholder_summary() })
@@ -395,7 +413,6 @@ impl<'a> Block<'a> {
     fn outlet_cap(
         &self,
         model: &Model,
-        layout: &Layout,
         i: usize,
         (lo, hi): (Option<usize>, usize),
         positions: &mut Vec<DVec3>,
@@ -488,6 +505,9 @@ fn placeholder_summary() -> Summary {
     Summary {
         point: DVec3::ZERO,
         directions: [DVec3::ZERO; 2],
+        aorta_tangent: DVec3::ZERO,
+        radii: [0.0; 2],
+        lengths: [0.0; 2],
         joint_s: 0.0,
         aorta_radius: 0.0,
         straight_from: [0.0; 2],
@@ -525,16 +545,20 @@ fn compact(positions: Vec<DVec3>, mut regions: Vec<BranchedRegion>) -> (Vec<DVec
 
 /// The checks of the crate docs: every region closed and oriented; every offset triangle of
 /// the block turned as its lumen triangle (no fold where the normals converge); the outermost
-/// surface free of self-intersections.
+/// surface free of self-intersections. Only the junction's part of that surface is searched:
+/// the sweep proved the aorta's own, and the two parts meet only at the joint ring, the block
+/// lying downstream of it.
 fn check(b: &Branched) -> Result<(), BranchError> {
-    for r in &b.regions {
+    use rayon::prelude::*;
+    b.regions.par_iter().try_for_each(|r| {
         let mesh = TriMesh::from_pool(&b.positions, &r.triangles, &r.face_ids);
-        check_closed_oriented(&mesh).map_err(|e| {
+        check_closed_oriented(&mesh).map(|_| ()).map_err(|e| {
             BranchError::Geometry(format!("the {} region did not come out closed and oriented: {e}", r.region.name()))
-        })?;
-    }
+        })
+    })?;
     if let Some(outer) = b.regions.last() {
-        let mesh = TriMesh::from_pool(&b.positions, &outer.triangles, &outer.face_ids);
+        let (from, tris, ids) = (outer.junction_from, &outer.triangles, &outer.face_ids);
+        let mesh = TriMesh::from_pool(&b.positions, &tris[from..], &ids[from..]);
         let hits = aneumesh_core::intersect::find_self_intersections(&mesh, 1);
         if let Some(&(t, u)) = hits.first() {
             let at = mesh.positions[mesh.triangles[t as usize][0] as usize];

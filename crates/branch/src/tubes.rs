@@ -59,8 +59,10 @@ pub struct Layout {
     pub straight_from: [f64; 2],
     /// Rays around every tube (a multiple of 4).
     pub n: usize,
-    /// Ring spacing along the tubes.
+    /// Ring spacing along the tubes where they bend through the junction (about the spacing
+    /// around, so the fillets' curvature is resolved both ways), and along the straight iliacs.
     pub spacing: f64,
+    pub straight_spacing: f64,
 }
 
 /// Where the arcs' centre lies between the bifurcation point (0) and the carina (1).
@@ -170,7 +172,7 @@ pub fn build(lumen: &Lumen, layout: &Layout, joint: &[DVec3]) -> Result<Grid, Gr
         let straight: Vec<Node> = (first..first + n).map(Node::New).collect();
         let mut tube = blend_tube(lumen, layout, &mut points, &roof, &straight, &pos)?;
         let rest = layout.lengths[i] - s1;
-        let m = (rest / layout.spacing).ceil().max(1.0) as usize;
+        let m = (rest / layout.straight_spacing).ceil().max(1.0) as usize;
         for k in 1..=m {
             let s = s1 + rest * k as f64 / m as f64;
             let first = points.len();

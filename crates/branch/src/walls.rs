@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 /// Flow steps per crotch radius of thickness (each a midpoint step), and at least this many
 /// per level, so a step crosses a small part of the fillet's curvature.
-const STEPS_PER_RADIUS: f64 = 16.0;
+const STEPS_PER_RADIUS: f64 = 6.0;
 const MIN_STEPS: usize = 4;
 
 /// Every point carried to each level of `levels` (increasing, positive), as
@@ -24,10 +24,8 @@ pub fn offsets(lumen: &Lumen, points: &[DVec3], levels: &[f64]) -> Vec<DVec3> {
 
 /// One point carried to every level.
 fn carry(lumen: &Lumen, p: DVec3, levels: &[f64]) -> Vec<DVec3> {
-    let n = lumen.normal(p);
-    let straight: Vec<DVec3> = levels.iter().map(|&t| p + t * n).collect();
-    if straight.iter().zip(levels).all(|(q, &t)| on_straight_flow(lumen, *q, t, n)) {
-        return straight;
+    if let Some(n) = lumen.straight_normal(p, levels) {
+        return levels.iter().map(|&t| p + t * n).collect();
     }
     let mut out = Vec::with_capacity(levels.len());
     let (mut x, mut f) = (p, 0.0);
@@ -44,13 +42,6 @@ fn carry(lumen: &Lumen, p: DVec3, levels: &[f64]) -> Vec<DVec3> {
         out.push(x);
     }
     out
-}
-
-/// Whether `q` = p + t n is the flow's image of p: on the level, with the same normal (F is
-/// the canal's own distance all the way there).
-fn on_straight_flow(lumen: &Lumen, q: DVec3, t: f64, n: DVec3) -> bool {
-    let (f, g) = lumen.eval(q);
-    (f - t).abs() <= 1e-12 * lumen.scale && (g.normalize_or_zero() - n).length() <= 1e-9
 }
 
 /// The flow's velocity: grad F / |grad F|^2.

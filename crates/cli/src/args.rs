@@ -181,6 +181,8 @@ pub struct IdealizedArgs {
     pub sac_ellipse_angle: Option<f64>,
     #[command(flatten)]
     pub crescent: CrescentArgs,
+    #[command(flatten)]
+    pub iliacs: IliacArgs,
     /// Which regions to write: layered (lumen, ilt, intima, media, adventitia), wall (lumen, ilt,
     /// wall) or aneupy (AneuPy's solids: aneurysm_fluid, aneurysm_intima_ILT, media_solid,
     /// adventitia_solid).
@@ -188,6 +190,62 @@ pub struct IdealizedArgs {
     pub regions: RegionSet,
     #[command(flatten)]
     pub common: Common,
+}
+
+/// The iliac bifurcation at the aorta's end.
+#[derive(Args, Debug)]
+pub struct IliacArgs {
+    /// End the aorta in the iliac bifurcation at z = length: two common iliacs in the x-z plane, the left one towards +x, with the aorta's wall layers (surface formats only for now).
+    #[arg(long)]
+    pub iliacs: bool,
+    /// Lumen radius of both iliacs at their origin [mm] (default 0.7 x radius_nondilated; needs --iliacs).
+    #[arg(long = "iliac-radius", alias = "iliac_radius", allow_negative_numbers = true)]
+    pub iliac_radius: Option<f64>,
+    /// The left iliac's own radius [mm].
+    #[arg(long = "iliac-radius-left", alias = "iliac_radius_left", allow_negative_numbers = true)]
+    pub iliac_radius_left: Option<f64>,
+    /// The right iliac's own radius [mm].
+    #[arg(long = "iliac-radius-right", alias = "iliac_radius_right", allow_negative_numbers = true)]
+    pub iliac_radius_right: Option<f64>,
+    /// Full angle between the two iliac axes [degrees] (default 50).
+    #[arg(long = "iliac-angle", alias = "iliac_angle", allow_negative_numbers = true)]
+    pub iliac_angle: Option<f64>,
+    /// The left iliac's angle from the aortic axis [degrees, 5 to 80] (default half of --iliac-angle).
+    #[arg(long = "iliac-angle-left", alias = "iliac_angle_left", allow_negative_numbers = true)]
+    pub iliac_angle_left: Option<f64>,
+    /// The right iliac's angle from the aortic axis [degrees, 5 to 80] (default half of --iliac-angle).
+    #[arg(long = "iliac-angle-right", alias = "iliac_angle_right", allow_negative_numbers = true)]
+    pub iliac_angle_right: Option<f64>,
+    /// Length of each iliac from the bifurcation point along its axis [mm] (default 40).
+    #[arg(long = "iliac-length", alias = "iliac_length", allow_negative_numbers = true)]
+    pub iliac_length: Option<f64>,
+    /// Radius of the rounding at the carina [mm], more than the wall's total thickness (default: the wall's thickness plus a quarter of the smaller iliac radius).
+    #[arg(long = "crotch-radius", alias = "crotch_radius", allow_negative_numbers = true)]
+    pub crotch_radius: Option<f64>,
+}
+
+impl IliacArgs {
+    /// The request's iliacs: `None` without `--iliacs`, and an error for an iliac option
+    /// given without it (it would silently change nothing).
+    fn request(&self) -> Result<Option<aneumesh::IliacsRequest>, Error> {
+        let r = aneumesh::IliacsRequest {
+            iliac_radius: self.iliac_radius,
+            iliac_radius_left: self.iliac_radius_left,
+            iliac_radius_right: self.iliac_radius_right,
+            iliac_angle: self.iliac_angle,
+            iliac_angle_left: self.iliac_angle_left,
+            iliac_angle_right: self.iliac_angle_right,
+            iliac_length: self.iliac_length,
+            crotch_radius: self.crotch_radius,
+        };
+        if self.iliacs {
+            return Ok(Some(r));
+        }
+        match r.values().iter().find(|(_, v)| v.is_some()) {
+            Some((k, _)) => Err(Error::Input(format!("{k}: needs --iliacs (it shapes the iliac bifurcation)"))),
+            None => Ok(None),
+        }
+    }
 }
 
 /// An eccentric thrombus (both modes that have one).
@@ -467,6 +525,7 @@ fn idealized(a: &IdealizedArgs) -> Result<aneumesh::Idealized, Error> {
         ilt_angle: a.crescent.ilt_angle,
         ilt_width: a.crescent.ilt_width,
         regions: a.regions,
+        iliacs: a.iliacs.request()?,
     };
     // Flags override the file, the file overrides AneuPy's defaults.
     if let Some(p) = &a.config {
@@ -639,8 +698,20 @@ mod tests {
             ilt_angle: Some(45.0),
             ilt_width: Some(239.99999999999997),
             regions: RegionSet::Aneupy,
+            iliacs: Some(aneumesh::IliacsRequest {
+                iliac_radius: Some(3.25),
+                iliac_radius_left: Some(3.0),
+                iliac_radius_right: None,
+                iliac_angle: Some(60.0),
+                iliac_angle_left: None,
+                iliac_angle_right: Some(35.0),
+                iliac_length: Some(45.5),
+                crotch_radius: Some(4.0),
+            }),
         };
         round_trip(&Request { model: ModelRequest::Idealized(every), options: unusual_options() });
+        let with_defaults = aneumesh::Idealized { iliacs: Some(Default::default()), ..Default::default() };
+        round_trip(&Request { model: ModelRequest::Idealized(with_defaults), options: Options::default() });
     }
 
     #[test]
