@@ -180,7 +180,9 @@ def _surface_from_vtk(data, path) -> Surface:
         cells = data.GetPolys()
     else:
         assert data.IsA("vtkUnstructuredGrid"), f"{path}: dataset {data.GetClassName()}"
-        types = vtk_to_numpy(data.GetCellTypesArray())
+        # GetCellTypes() returns the cell types array since VTK 9.6 (GetCellTypesArray is
+        # deprecated there).
+        types = vtk_to_numpy(data.GetCellTypes())
         assert np.all(types == 5), f"{path}: cell types other than VTK_TRIANGLE"
         cells = data.GetCells()
     offsets = vtk_to_numpy(cells.GetOffsetsArray())
