@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import aneumesh
-from conftest import rel, tet_volumes
+from conftest import rel, run_cli, tet_volumes
 
 # A coarse tet4 case (fast), with an ILT so that every interface kind shows.
 PARAMS = dict(edge_length=2.0, wall_thickness_ILT=3.0)
@@ -97,6 +97,75 @@ def test_pyvista(tet_model):
     assert np.array_equal(np.asarray(grid.cell_data["ModelRegionID"]), vm.cells[0].region_ids)
     total = sum(r["volume"] for r in tet_model.report["regions"])
     assert rel(float(grid.volume), total) < 1e-9
+
+
+SOLID = {"ilt", "intima", "media", "adventitia"}
+
+
+@pytest.fixture(scope="module")
+def solid_model():
+    return aneumesh.idealized(volume="tet4", wall_layers=1, volume_regions="solid", formats=["msh", "vtu"],
+                              binary=True, **PARAMS)
+
+
+def cli_volume_report(model, out):
+    """The CLI's report.json `volume_mesh` for the model's own request."""
+    import json
+
+    run_cli(model.argv, out)
+    return json.loads((out / "report.json").read_text())["volume_mesh"]
+
+
+def test_volume_regions_solid_is_the_written_mesh(solid_model, tmp_path):
+    """With volume_regions="solid" the mesh holds the solid regions' cells only, with the node
+    and cell counts of the CLI's report for the same request and the arrays of its mesh.vtu."""
+    import meshio
+
+    vm = solid_model.volume_mesh("tet4")
+    assert vm.model is solid_model                     # its own mesh, not a rebuild
+    assert set(vm.region_names.values()) == SOLID
+    assert 1 not in np.unique(vm.cells[0].region_ids).tolist()
+    assert "lumen_wall" in vm.face_names.values()      # now a boundary of the solid
+    assert not {"lumen_inlet", "lumen_outlet"} & set(vm.face_names.values())
+    # Every node is used by a kept cell (the lumen's own nodes are gone).
+    assert np.array_equal(np.unique(vm.cells[0].connectivity), np.arange(len(vm.points)))
+    cli = cli_volume_report(solid_model, tmp_path / "cli")
+    assert cli["written"]["regions"] == ["ilt", "intima", "media", "adventitia"]
+    assert (len(vm.points), vm.cell_count) == (cli["written"]["nodes"], cli["written"]["cells"])
+    assert sum(len(f.face_ids) for f in vm.faces) == cli["written"]["tagged_faces"]
+    assert cli["written"]["nodes"] < cli["nodes"] and cli["written"]["cells"] < cli["cells"]
+    mesh = meshio.read(tmp_path / "cli" / "mesh.vtu")
+    assert np.array_equal(mesh.points, vm.points)
+    assert np.array_equal(mesh.cells[0].data, vm.cells[0].connectivity)
+    assert np.array_equal(np.ravel(mesh.cell_data["ModelRegionID"][0]), vm.cells[0].region_ids)
+    # The kept cells fill each solid region's volume, as in the whole mesh.
+    regions = {r["name"]: r["volume"] for r in solid_model.report["regions"]}
+    got = vm.region_volumes()
+    assert set(got) == SOLID
+    for name, v in got.items():
+        assert rel(v, regions[name]) < 1e-9, (name, v, regions[name])
+
+
+def test_volume_regions_option_of_volume_mesh(tet_model, solid_model):
+    """volume_mesh(volume_regions=...) on a model of every region builds the selection again:
+    the same arrays as the model built with it; "fluid" is the lumen alone."""
+    vm = tet_model.volume_mesh("tet4", volume_regions="solid")
+    want = solid_model.volume_mesh("tet4")
+    assert vm.model is not tet_model
+    assert np.array_equal(vm.points, want.points)
+    assert np.array_equal(vm.cells[0].connectivity, want.cells[0].connectivity)
+    fluid = tet_model.volume_mesh("tet4", volume_regions="fluid")
+    assert set(fluid.region_names.values()) == {"lumen"}
+    assert rel(fluid.region_volumes()["lumen"], tet_model.report["regions"][0]["volume"]) < 1e-9
+
+
+def test_default_volume_is_every_region(tet_model, tmp_path):
+    """Without volume_regions the mesh is the whole one: the CLI's counts, no written part."""
+    vm = tet_model.volume_mesh("tet4")
+    cli = cli_volume_report(tet_model, tmp_path / "cli")
+    assert "written" not in cli and "written" not in tet_model.report["volume_mesh"]
+    assert (len(vm.points), vm.cell_count) == (cli["nodes"], cli["cells"])
+    assert set(vm.region_names.values()) == {"lumen"} | SOLID
 
 
 def test_volume_mesh_of_a_surface_model_builds_again():

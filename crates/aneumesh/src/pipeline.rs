@@ -64,7 +64,10 @@ impl Build {
         &self.surfaces
     }
 
-    /// The volume mesh, when the request asked for one.
+    /// The volume mesh, when the request asked for one: the mesh the volume files hold, so with
+    /// `volume_regions` only the selected regions (`VolumeMesh::restrict`: their cells on nodes
+    /// renumbered in their old order). The report's `volume_mesh` describes the whole mesh, and
+    /// its `written` part this one.
     pub fn volume(&self) -> Option<&VolumeMesh> {
         self.volume.as_ref()
     }
@@ -475,6 +478,9 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     report.warnings.extend(ignored_option_warnings(o, &formats, &report));
     report.warnings.extend(crate::accuracy::volume_error_warnings(&report.regions));
     out.add("report.json", report.to_json().into_bytes());
+    // The build's volume is what the volume files hold (the report keeps the whole mesh's
+    // counts and quality), so the Python package returns the CLI's mesh.
+    let volume = written.map(|w| w.0).or(volume);
     Ok(Build { report, surfaces, volume, out })
 }
 

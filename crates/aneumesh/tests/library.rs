@@ -189,3 +189,31 @@ fn solids_are_tagged_from_provenance_and_conform() {
         check_closed_oriented(&s.mesh).unwrap();
     }
 }
+
+#[test]
+fn the_volume_is_the_written_part() {
+    let model = ModelRequest::Idealized(Idealized { wall_thickness_ilt: Some(3.0), ..Idealized::default() });
+    let options = Options { volume: Some(aneumesh::Element::Tet4), wall_layers: 1, ..coarse() };
+    let whole = build(&Request { model: model.clone(), options: options.clone() }).unwrap();
+    let all = whole.volume().unwrap();
+    let report = whole.report().volume_mesh.clone().flatten().unwrap();
+    assert_eq!((all.nodes.len(), all.cell_count()), (report.nodes, report.cells));
+    assert!(report.written.is_none());
+    let solid_ids: Vec<u32> = [Region::Ilt, Region::Intima, Region::Media, Region::Adventitia].map(|r| r.id()).into();
+    assert_eq!(all.region_ids(), [&[Region::Lumen.id()][..], &solid_ids].concat());
+
+    let options = Options { volume_regions: Some("solid".into()), ..options };
+    let solid = build(&Request { model, options }).unwrap();
+    let part = solid.volume().unwrap();
+    assert_eq!(part.region_ids(), solid_ids);
+    assert_eq!(*part, all.restrict(&solid_ids).0);
+    let vm = solid.report().volume_mesh.clone().flatten().unwrap();
+    let written = vm.written.unwrap();
+    assert_eq!((vm.nodes, vm.cells), (report.nodes, report.cells), "the report keeps the whole mesh");
+    assert_eq!(written.regions, ["ilt", "intima", "media", "adventitia"]);
+    assert_eq!(
+        (part.nodes.len(), part.cell_count(), part.face_count()),
+        (written.nodes, written.cells, written.tagged_faces)
+    );
+    assert!(written.cells < report.cells && written.nodes < report.nodes);
+}

@@ -184,7 +184,8 @@ impl Build {
     }
 
     /// The volume mesh, if the request asked for one: (nodes, cell blocks, face blocks), each
-    /// block (kind, nodes per element, connectivity, region or face tag ids).
+    /// block (kind, nodes per element, connectivity, region or face tag ids). It is the mesh
+    /// the volume files hold: with `volume_regions`, only the selected regions.
     fn volume<'py>(&self, py: Python<'py>) -> PyResult<Option<VolumeParts<'py>>> {
         let Some(vm) = self.0.volume() else { return Ok(None) };
         let nodes = le_bytes(py, vm.nodes.len() * 3, vm.nodes.iter().flat_map(|p| p.to_array()))?;

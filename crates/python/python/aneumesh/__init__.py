@@ -227,7 +227,10 @@ _VTK_TYPE = {"tet4": 10, "tet10": 24, "hex8": 12, "wedge6": 13, "tri3": 5, "tri6
 
 
 class VolumeMesh:
-    """One conforming volume mesh of every region, with shared nodes on every interface.
+    """One conforming volume mesh of every region, with shared nodes on every interface; with
+    ``volume_regions`` (``"fluid"``, ``"solid"``, ``"ilt,wall"``) only the selected regions,
+    the very mesh the volume files hold (nodes renumbered in their old order, an interface
+    whose other side is dropped now a boundary face oriented out of the kept part).
 
     Attributes:
         points: (N, 3) float64 node positions [mm].
@@ -237,8 +240,10 @@ class VolumeMesh:
             tagged interior facets.
         region_names: region id -> name (``{1: "lumen", 3: "intima", ...}``).
         face_names: face tag id -> name (``{1: "lumen_wall", 11: "lumen_inlet", ...}``).
-        model: the :class:`Model` this mesh belongs to (its surfaces are the mesh's boundary
-            and interface faces, its report has the mesh's quality in ``volume_mesh``).
+        model: the :class:`Model` this mesh belongs to (its surfaces are the whole mesh's
+            boundary and interface faces, its report has the whole mesh's quality in
+            ``volume_mesh`` and, with ``volume_regions``, this part's counts in
+            ``volume_mesh["written"]``).
     """
 
     def __init__(self, model: "Model", parts: Tuple[bytearray, list, list]) -> None:
@@ -364,13 +369,15 @@ class Model:
         return dict(self._build.files())
 
     def volume_mesh(self, kind: str = "tet4", **options: Any) -> VolumeMesh:
-        """The conforming volume mesh of every region.
+        """The conforming volume mesh of every region, or of the regions ``volume_regions``
+        selects: the mesh the volume files hold, as the CLI writes it.
 
         Args:
             kind: ``tet4``, ``tet10`` or ``hex8`` (hexahedra and wedges).
             **options: the CLI's volume flags: ``wall_layers``, ``ilt_layers``,
-                ``bl_first_height``, ``bl_growth``, ``bl_count``, and any other field to
-                override for the mesh (``edge_length``, ...).
+                ``bl_first_height``, ``bl_growth``, ``bl_count``, ``volume_regions``
+                (``"fluid"``, ``"solid"`` or region names, ``"ilt,wall"``), and any other
+                field to override for the mesh (``edge_length``, ...).
 
         A model built with ``volume=kind`` and no options returns its own mesh. Otherwise the
         case is built again with ``volume=kind`` and the options; the mesh's

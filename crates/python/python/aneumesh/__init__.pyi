@@ -101,6 +101,7 @@ class Model:
     bl_first_height: float = ...,
     bl_growth: float = ...,
     bl_count: int = ...,
+    volume_regions: str = ...,
     **options: Any,
     ) -> VolumeMesh: ...
     def write(self, directory: PathLike, formats: Optional[Sequence[str]] = None) -> Path: ...
