@@ -200,6 +200,15 @@ def occ_volume(shape):
     return props.Mass()
 
 
+def occ_area(shape):
+    """Surface area by OpenCASCADE's integration of the shape's faces."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(shape, props)
+    return props.Mass()
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_opencascade_checker_accepts_every_solid(built, name):
     """OpenCASCADE's shape checker (BRepCheck_Analyzer: topology, closed shells, edges on their
@@ -207,8 +216,6 @@ def test_opencascade_checker_accepts_every_solid(built, name):
     and model.step, and its adaptive volume of each is the exact loft volume: to 1e-6 for the
     exact files, within the deviation times the area for interpolated ones."""
     from OCP.BRepCheck import BRepCheck_Analyzer
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
     case = built(name)
     regions = case.report["regions"]
     for reg in regions:
@@ -218,17 +225,18 @@ def test_opencascade_checker_accepts_every_solid(built, name):
             assert BRepCheck_Analyzer(shape).IsValid(), f"{path}: BRepCheck_Analyzer refuses it"
             solids = occ_solids(shape)
             assert len(solids) == 1, f"{path}: {len(solids)} solids"
-            area = GProp_GProps()
-            BRepGProp.SurfaceProperties_s(shape, area)
             exact = reg["loft_volume"]
-            slack = 1e-6 * exact + reg["cad_max_deviation_mm"] * area.Mass()
+            slack = 1e-6 * exact + reg["cad_max_deviation_mm"] * occ_area(shape)
             v = occ_volume(shape)
             assert abs(v - exact) <= slack, f"{path}: OpenCASCADE volume {v} vs {exact} (slack {slack})"
     model = occ_read(case.out / "model.step")
     assert BRepCheck_Analyzer(model).IsValid(), "model.step: BRepCheck_Analyzer refuses it"
     solids = occ_solids(model)
     assert len(solids) == len(regions), f"model.step: {len(solids)} solids for {len(regions)} regions"
-    want = sorted(r["loft_volume"] for r in regions)
-    got = sorted(occ_volume(s) for s in solids)
-    for w, g, r in zip(want, got, sorted(regions, key=lambda r: r["loft_volume"])):
-        assert abs(g - w) <= 1e-6 * w + r["cad_max_deviation_mm"] * 1e3, f"model.step: {g} vs {w}"
+    # Solids and regions paired by volume; each solid's slack is its region's deviation times
+    # the solid's own area, as for the region files.
+    got = sorted((occ_volume(s), occ_area(s)) for s in solids)
+    for (v, area), r in zip(got, sorted(regions, key=lambda r: r["loft_volume"])):
+        w = r["loft_volume"]
+        slack = 1e-6 * w + r["cad_max_deviation_mm"] * area
+        assert abs(v - w) <= slack, f"model.step: {r['name']}: {v} vs {w} (slack {slack})"
