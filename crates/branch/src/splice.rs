@@ -78,16 +78,9 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
         straight_spacing,
     };
     let joint: Vec<DVec3> = (0..n).map(|j| model.positions()[model.vid(k_joint, 0, j) as usize]).collect();
-    let clock = std::time::Instant::now();
     let grid = tubes::build(&lumen, &layout, &joint).map_err(|e| BranchError::Geometry(e.0))?;
-    let t_grid = clock.elapsed();
     let block = Block::new(model, &lumen, &grid, &offsets, k_joint)?;
-    let t_walls = clock.elapsed();
     let mut branched = block.assemble(model)?;
-    let t_assemble = clock.elapsed();
-    if std::env::var_os("BRANCH_TIMES").is_some() {
-        eprintln!("grid {t_grid:?} walls {t_walls:?} assemble {t_assemble:?}");
-    }
     branched.summary = Summary {
         point,
         directions,
@@ -104,9 +97,6 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
     };
     block.check_offsets(model)?;
     check(&branched)?;
-    if std::env::var_os("BRANCH_TIMES").is_some() {
-        eprintln!("checks {:?}", clock.elapsed());
-    }
     Ok(branched)
 }
 
@@ -464,12 +454,6 @@ impl<'a> Block<'a> {
                     for b in 1..self.distinct.len() {
                         if normal(t, b).dot(n0) <= 0.0 {
                             let at = self.position(model, t[0], 0);
-                            if std::env::var("BRANCH_DEBUG").is_ok() {
-                                eprintln!("tube ring {} j {j} b {b}", tube.rings.iter().position(|r| r == &w[0]).unwrap_or(0));
-                                for nd in t {
-                                    eprintln!("  {:?} lumen {} off {}", nd, self.position(model, nd, 0), self.position(model, nd, b));
-                                }
-                            }
                             return Err(BranchError::Geometry(format!(
                                 "the wall offset by {} mm turns over near ({:.3}, {:.3}, {:.3}), where the lumen wall curves more tightly than that; give a larger crotch radius or thinner walls",
                                 short((self.position(model, t[0], b) - at).length()),

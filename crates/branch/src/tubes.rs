@@ -65,6 +65,10 @@ pub struct Layout {
     pub straight_spacing: f64,
 }
 
+/// How much an arc's turning counts against its length when its points are spaced (per radian,
+/// in iliac radii).
+const TURN_WEIGHT: f64 = 0.5;
+
 /// Where the arcs' centre lies between the bifurcation point (0) and the carina (1).
 const CENTRE_TOWARDS_CARINA: f64 = 0.5;
 
@@ -188,7 +192,8 @@ pub fn build(lumen: &Lumen, layout: &Layout, joint: &[DVec3]) -> Result<Grid, Gr
 }
 
 /// The interior points of the arc in the half-plane of unit direction `b`: rays from the
-/// junction's centre at angles psi in (0, pi) from the binormal, resampled to equal lengths.
+/// junction's centre at angles psi in (0, pi) from the binormal, resampled to equal steps of
+/// length plus turning.
 fn arc(lumen: &Lumen, layout: &Layout, centre: DVec3, b: DVec3, step: f64, reach: f64) -> Result<Vec<DVec3>, GridError> {
     let p = layout.n / 2;
     let at = |psi: f64| {
@@ -201,9 +206,13 @@ fn arc(lumen: &Lumen, layout: &Layout, centre: DVec3, b: DVec3, step: f64, reach
     let dense = 8 * p;
     let psis: Vec<f64> = (0..=dense).map(|i| std::f64::consts::PI * i as f64 / dense as f64).collect();
     let pts = psis.iter().map(|&s| at(s)).collect::<Result<Vec<_>, _>>()?;
+    // Equal steps of length plus turning (times the smaller iliac radius), so the arc's points
+    // crowd where it turns sharply (the carina's apex between narrowly diverging daughters).
+    let bend = TURN_WEIGHT * layout.radii[0].min(layout.radii[1]);
     let mut cum = vec![0.0];
-    for w in pts.windows(2) {
-        cum.push(cum[cum.len() - 1] + (w[1] - w[0]).length());
+    for (i, w) in pts.windows(2).enumerate() {
+        let turn = if i == 0 { 0.0 } else { (pts[i] - pts[i - 1]).angle_between(w[1] - w[0]) };
+        cum.push(cum[cum.len() - 1] + (w[1] - w[0]).length() + bend * turn);
     }
     let total = cum[dense];
     let mut out = Vec::with_capacity(p - 1);
