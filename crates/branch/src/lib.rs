@@ -9,10 +9,11 @@
 //!    radius.
 //! 2. Its wall is sampled as three structured tubes glued along three arcs ([`tubes`]), with
 //!    the aorta's own rays at the joint, so the joint ring's vertices are the sweep's.
-//! 3. Every wall boundary is the lumen wall moved along its exact normal by the layer stack's
-//!    thickness at the joint: thickness along the normal is the request's at every vertex,
-//!    and layers cannot cross where the offset stays below the surface's concave radius
-//!    (checked: every offset triangle keeps its orientation).
+//! 3. Every wall boundary is the lumen wall carried along the flow lines of the lumen
+//!    function's gradient by the layer stack's thickness at the joint ([`walls`](crate::walls)):
+//!    straight normals wherever one canal alone is near, curving gently through the crotch.
+//!    Flow lines do not cross, so layers cannot; every offset triangle is also checked to keep
+//!    its orientation.
 //! 4. Each region is the aorta's part of it (the sweep's triangles up to the joint) and the
 //!    block's tube triangles and outlet caps, on one vertex pool, so interfaces share vertices.
 //!

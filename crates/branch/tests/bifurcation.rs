@@ -65,10 +65,70 @@ fn default_bifurcation_is_closed_layered_and_tagged() {
 }
 
 #[test]
+fn asymmetric_bifurcation_is_closed_and_same_on_any_thread_count() {
+    let model = aorta(&IdealizedParams::default(), RegionSet::Wall);
+    let il = Iliacs { radius: [3.0, 4.0], angle_deg: [20.0, 35.0], length: [35.0, 45.0], crotch_radius: None };
+    let run = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| attach(&model, &il, 1.0).unwrap());
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.positions, two.positions);
+    for (a, b) in one.regions.iter().zip(&two.regions) {
+        assert_eq!((&a.triangles, &a.face_ids), (&b.triangles, &b.face_ids));
+    }
+    for i in 0..one.regions.len() {
+        check_closed_oriented(&mesh(&one, i)).unwrap();
+    }
+    // Each outlet is the circle of its own iliac (polygon of n segments), at its own length.
+    let lumen = mesh(&one, 0);
+    let n = model.segments() as f64;
+    for (branch, r) in [(Branch::LeftIliac, 3.0f64), (Branch::RightIliac, 4.0)] {
+        let polygon = 0.5 * n * r * r * (std::f64::consts::TAU / n).sin();
+        let area = lumen.area_of(FaceTag::BranchOutlet(Region::Lumen, branch).id());
+        assert!((area - polygon).abs() < 1e-9 * polygon, "{branch:?}: {area} vs {polygon}");
+    }
+    let s = &one.summary;
+    assert!((s.directions[0].angle_between(s.aorta_tangent).to_degrees() - 20.0).abs() < 1e-9);
+    assert!(s.directions[1].x < 0.0 && s.directions[0].x > 0.0);
+}
+
+#[test]
+fn the_wall_keeps_its_thickness_through_the_junction() {
+    let model = aorta(&IdealizedParams::default(), RegionSet::Layered);
+    let b = attach(&model, &iliacs(), 1.0).unwrap();
+    let outer = mesh(&b, 3);
+    let lumen = mesh(&b, 0);
+    let z_joint = b.summary.joint_s;
+    let on = |m: &TriMesh, tag: FaceTag| {
+        let mut v: Vec<_> = (0..m.triangles.len())
+            .filter(|&t| m.face_ids[t] == tag.id())
+            .flat_map(|t| m.triangles[t])
+            .map(|v| m.positions[v as usize])
+            .filter(|p| p.z > z_joint + 1.0)
+            .collect();
+        v.sort_by(|a, b| a.to_array().partial_cmp(&b.to_array()).unwrap());
+        v.dedup();
+        v
+    };
+    let (wall, outer_pts) = (on(&lumen, FaceTag::LumenWall), on(&outer, FaceTag::OuterWall));
+    // The nearest outer-wall vertex of each lumen vertex is about the wall's 3 mm away
+    // (a vertex lower bound on the distance between the surfaces, within the 10% asked).
+    let mut worst: f64 = 0.0;
+    for p in wall.iter().step_by(97) {
+        let d = outer_pts.iter().map(|q| (*q - *p).length()).fold(f64::INFINITY, f64::min);
+        worst = worst.max((d - 3.0).abs() / 3.0);
+    }
+    // The issue asks for 10%; the flow lines give under 5% (the vertices' spacing included).
+    assert!(worst < 0.05, "{worst}");
+}
+
+#[test]
 fn crotch_radius_below_the_wall_is_refused() {
     let model = aorta(&IdealizedParams::default(), RegionSet::Layered);
     let e = attach(&model, &Iliacs { crotch_radius: Some(2.5), ..iliacs() }, 0.84).unwrap_err();
     assert!(e.is_input() && e.to_string().contains("crotch_radius = 2.5"), "{e}");
     let e = attach(&model, &Iliacs { radius: [6.0, 3.5], ..iliacs() }, 0.84).unwrap_err();
     assert!(matches!(&e, BranchError::Input { field, .. } if field == "iliac_radius_left"), "{e}");
+    let e = attach(&model, &Iliacs { angle_deg: [25.0, 85.0], ..iliacs() }, 0.84).unwrap_err();
+    assert!(matches!(&e, BranchError::Input { field, .. } if field == "iliac_angle_right"), "{e}");
+    let e = attach(&model, &Iliacs { length: [5.0, 40.0], ..iliacs() }, 0.84).unwrap_err();
+    assert!(matches!(&e, BranchError::Input { field, .. } if field == "iliac_length_left"), "{e}");
 }

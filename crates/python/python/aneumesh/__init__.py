@@ -468,7 +468,10 @@ def idealized(**params: Any) -> Model:
     or ``wall_thickness_ilt`` (0), ``x_shift`` (4), ``y_shift`` (0); ``config`` (the path of
     AneuPy's parameter JSON; arguments override its values); descriptors ``d_max``, ``l_aaa``, ``d_pn``, ``d_dn``,
     ``beta``, ``gamma``, ``chi``; ``sac_ellipticity``, ``sac_ellipse_angle``, ``ilt_angle``,
-    ``ilt_width``; ``regions`` (``"layered"``, ``"wall"``, ``"aneupy"``); and the options
+    ``ilt_width``; ``regions`` (``"layered"``, ``"wall"``, ``"aneupy"``); ``iliacs=True`` to
+    end the aorta in the iliac bifurcation, shaped by ``iliac_radius`` (and ``_left`` /
+    ``_right``), ``iliac_angle`` (full angle; ``iliac_angle_left`` / ``_right`` from the
+    axis), ``iliac_length`` and ``crotch_radius`` (surfaces only for now); and the options
     every mode takes (see :func:`sections`). Lengths in mm, angles in degrees.
 
     Raises ValueError (bad input, naming the field), GeometryError, or OSError (a config
@@ -477,7 +480,28 @@ def idealized(**params: Any) -> Model:
     for key in ("config", "config_file"):
         if isinstance(params.get(key), (str, os.PathLike)):
             _readable(params[key])
-    return build(_request("idealized", params))
+    return build(_request("idealized", _iliacs(dict(params))))
+
+
+_ILIAC_KEYS = (
+    "iliac_radius", "iliac_radius_left", "iliac_radius_right", "iliac_angle",
+    "iliac_angle_left", "iliac_angle_right", "iliac_length", "crotch_radius",
+)
+
+
+def _iliacs(params: Dict[str, Any]) -> Dict[str, Any]:
+    """The CLI's flat iliac flags as the request's ``iliacs`` object: ``iliacs=True`` (or a dict
+    of the same keys) turns the bifurcation on; an iliac key without it is bad input, as the
+    CLI refuses it (it would silently change nothing)."""
+    shaped = {k: params.pop(k) for k in _ILIAC_KEYS if k in params}
+    flag = params.pop("iliacs", None)
+    if isinstance(flag, dict):
+        params["iliacs"] = {**flag, **shaped}
+    elif flag is True:
+        params["iliacs"] = shaped
+    elif shaped:
+        raise ValueError(f"{next(iter(shaped))}: needs iliacs=True (it shapes the iliac bifurcation)")
+    return params
 
 
 def sections(config: Union[PathLike, Dict[str, Any]], **options: Any) -> Model:
