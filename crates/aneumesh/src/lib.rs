@@ -60,8 +60,8 @@ pub use names::Named;
 pub use pipeline::{build, build_here, thread_pool, Build, OutDir, RegionSurface, MAX_THREADS};
 pub use report::Report;
 pub use request::{
-    Format, Idealized, IliacsRequest, InpHexType, ModelRequest, Options, Patient, PatientSources, Request, Sections, SimVascular,
-    SvSection, Units, Vmtk, VMTK_RADIUS_ARRAY,
+    Format, Idealized, IliacsRequest, InpHexType, ModelRequest, Options, Patient, PatientSources, Request, Sections,
+    SimVascular, SvSection, Units, Vmtk, VMTK_RADIUS_ARRAY,
 };
 /// What a patient's area profiles are read against.
 pub use sweep::cases::ProfileAxis;

@@ -184,7 +184,7 @@ pub fn build_here(req: &Request) -> Result<Build> {
         },
     };
     let iliacs = match &req.model {
-        ModelRequest::Idealized(p) => p.iliacs.as_ref(),
+        ModelRequest::Idealized(p) => p.iliacs.as_deref(),
         _ => None,
     };
     if iliacs.is_some() {

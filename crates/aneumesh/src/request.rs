@@ -89,8 +89,9 @@ pub struct Idealized {
     #[serde(with = "serde_named")]
     pub regions: RegionSet,
     /// The iliac bifurcation at the aorta's end (`--iliacs`); `None` for the unbranched tube.
+    /// (Boxed: most requests have none.)
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub iliacs: Option<IliacsRequest>,
+    pub iliacs: Option<Box<IliacsRequest>>,
 }
 
 /// `--iliacs` and its options: two common iliacs in the plane of x and the axis (the left one

@@ -59,7 +59,14 @@ impl Canal {
     /// The Bezier's point and the radius at parameter u.
     pub fn at(&self, u: f64) -> (DVec3, f64) {
         let v = 1.0 - u;
-        let w = [v.powi(5), 5.0 * u * v.powi(4), 10.0 * u * u * v.powi(3), 10.0 * u.powi(3) * v * v, 5.0 * u.powi(4) * v, u.powi(5)];
+        let w = [
+            v.powi(5),
+            5.0 * u * v.powi(4),
+            10.0 * u * u * v.powi(3),
+            10.0 * u.powi(3) * v * v,
+            5.0 * u.powi(4) * v,
+            u.powi(5),
+        ];
         let p = self.ctrl.iter().zip(w).map(|(c, w)| *c * w).sum();
         (p, self.r0 + (self.r1 - self.r0) * smoothstep(u))
     }
@@ -351,8 +358,15 @@ mod tests {
     pub(crate) fn y_model(rc: f64) -> Lumen {
         let b = DVec3::new(0.0, 0.0, 100.0);
         let (s, c) = 25f64.to_radians().sin_cos();
-        let canal = |d: DVec3| Canal::new(DVec3::new(0.0, 0.0, -100.0), b - 10.0 * DVec3::Z, b + 10.0 * d, b + 60.0 * d, 5.0, 3.5);
-        Lumen { canals: [canal(DVec3::new(s, 0.0, c)), canal(DVec3::new(-s, 0.0, c))], crotch_radius: rc, scale: 5.0, turn_length: 10.0 }
+        let canal = |d: DVec3| {
+            Canal::new(DVec3::new(0.0, 0.0, -100.0), b - 10.0 * DVec3::Z, b + 10.0 * d, b + 60.0 * d, 5.0, 3.5)
+        };
+        Lumen {
+            canals: [canal(DVec3::new(s, 0.0, c)), canal(DVec3::new(-s, 0.0, c))],
+            crotch_radius: rc,
+            scale: 5.0,
+            turn_length: 10.0,
+        }
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! 2. Its wall is sampled as three structured tubes glued along three arcs ([`tubes`]), with
 //!    the aorta's own rays at the joint, so the joint ring's vertices are the sweep's.
 //! 3. Every wall boundary is the lumen wall carried along the flow lines of the lumen
-//!    function's gradient by the layer stack's thickness at the joint ([`walls`](crate::walls)):
+//!    function's gradient by the layer stack's thickness at the joint (`walls`):
 //!    straight normals wherever one canal alone is near, curving gently through the crotch.
 //!    Flow lines do not cross, so layers cannot; every offset triangle is also checked to keep
 //!    its orientation.

@@ -53,14 +53,17 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
     let k_joint = joint_ring(model, &lumen, last, lean + 2.0 * spacing)?;
     check_straight_end(model, k_joint, last)?;
     let straight_from = [0, 1].map(|i| straight_from(&lumen, point, directions[i], iliacs, i, frame.binormal, n));
-
-    for i in 0..2 {
-        let need = straight_from[i] + straight_spacing;
+    for (i, &blend) in straight_from.iter().enumerate() {
+        let need = blend + straight_spacing;
         if iliacs.length[i] < need {
             return Err(BranchError::input(
                 &side_field("iliac_length", i),
                 short(iliacs.length[i]),
-                format!("must be at least {} mm: the junction's blend reaches {} mm down the iliac", short(need), short(straight_from[i])),
+                format!(
+                    "must be at least {} mm: the junction's blend reaches {} mm down the iliac",
+                    short(need),
+                    short(blend)
+                ),
             ));
         }
     }
@@ -116,7 +119,10 @@ fn check_iliacs(iliacs: &Iliacs, r_aorta: f64, wall: f64) -> Result<(), BranchEr
             return Err(BranchError::input(
                 &side_field("iliac_radius", i),
                 short(r),
-                format!("must be positive and at most the aorta's lumen radius at the bifurcation, {} mm", short(r_aorta)),
+                format!(
+                    "must be positive and at most the aorta's lumen radius at the bifurcation, {} mm",
+                    short(r_aorta)
+                ),
             ));
         }
         let a = iliacs.angle_deg[i];
@@ -155,7 +161,15 @@ fn check_iliacs(iliacs: &Iliacs, r_aorta: f64, wall: f64) -> Result<(), BranchEr
 /// before the point and joins the daughter's axis l after it; l starts at twice the aorta's
 /// radius and grows until the turn leaves room for the wall on its inner side (its concave
 /// radius at least 1.5 times the wall's thickness, and a tenth of the radius).
-fn lumen(point: DVec3, t: DVec3, d: [DVec3; 2], r_aorta: f64, wall: f64, iliacs: &Iliacs, s_end: f64) -> Result<Lumen, BranchError> {
+fn lumen(
+    point: DVec3,
+    t: DVec3,
+    d: [DVec3; 2],
+    r_aorta: f64,
+    wall: f64,
+    iliacs: &Iliacs,
+    s_end: f64,
+) -> Result<Lumen, BranchError> {
     let need = 1.5 * wall.max(0.1 * r_aorta);
     let far = point - (s_end + 20.0 * r_aorta) * t;
     let canal = |i: usize, l: f64| {
@@ -193,7 +207,10 @@ fn joint_ring(model: &Model, lumen: &Lumen, last: usize, clearance: f64) -> Resu
         BranchError::input(
             "iliacs",
             "true",
-            format!("the aorta is too short for the junction: it needs a straight, round end of more than {} mm", short(clearance)),
+            format!(
+                "the aorta is too short for the junction: it needs a straight, round end of more than {} mm",
+                short(clearance)
+            ),
         )
     })
 }
@@ -276,7 +293,13 @@ struct Block<'a> {
 }
 
 impl<'a> Block<'a> {
-    fn new(model: &Model, lumen: &Lumen, grid: &'a Grid, offsets: &[f64], k_joint: usize) -> Result<Block<'a>, BranchError> {
+    fn new(
+        model: &Model,
+        lumen: &Lumen,
+        grid: &'a Grid,
+        offsets: &[f64],
+        k_joint: usize,
+    ) -> Result<Block<'a>, BranchError> {
         let nb = offsets.len();
         let mut distinct = vec![0usize; nb];
         let mut offs = vec![0.0];

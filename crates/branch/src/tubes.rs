@@ -194,7 +194,14 @@ pub fn build(lumen: &Lumen, layout: &Layout, joint: &[DVec3]) -> Result<Grid, Gr
 /// The interior points of the arc in the half-plane of unit direction `b`: rays from the
 /// junction's centre at angles psi in (0, pi) from the binormal, resampled to equal steps of
 /// length plus turning.
-fn arc(lumen: &Lumen, layout: &Layout, centre: DVec3, b: DVec3, step: f64, reach: f64) -> Result<Vec<DVec3>, GridError> {
+fn arc(
+    lumen: &Lumen,
+    layout: &Layout,
+    centre: DVec3,
+    b: DVec3,
+    step: f64,
+    reach: f64,
+) -> Result<Vec<DVec3>, GridError> {
     let p = layout.n / 2;
     let at = |psi: f64| {
         let (s, c) = f64::sin_cos(psi);
@@ -250,9 +257,9 @@ fn blend_tube(
         .into_par_iter()
         .map(|i| {
             let guess = a[i % n].lerp(b[i % n], (i / n) as f64 / m as f64);
-            lumen
-                .project(guess, reach)
-                .ok_or_else(|| GridError(format!("a point between the junction's rings ({guess}) has no nearby lumen wall")))
+            lumen.project(guess, reach).ok_or_else(|| {
+                GridError(format!("a point between the junction's rings ({guess}) has no nearby lumen wall"))
+            })
         })
         .collect();
     let mut rings = vec![from.to_vec()];

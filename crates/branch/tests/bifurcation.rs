@@ -68,7 +68,13 @@ fn default_bifurcation_is_closed_layered_and_tagged() {
 fn asymmetric_bifurcation_is_closed_and_same_on_any_thread_count() {
     let model = aorta(&IdealizedParams::default(), RegionSet::Wall);
     let il = Iliacs { radius: [3.0, 4.0], angle_deg: [20.0, 35.0], length: [35.0, 45.0], crotch_radius: None };
-    let run = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| attach(&model, &il, 1.0).unwrap());
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| attach(&model, &il, 1.0).unwrap())
+    };
     let (one, two) = (run(1), run(2));
     assert_eq!(one.positions, two.positions);
     for (a, b) in one.regions.iter().zip(&two.regions) {

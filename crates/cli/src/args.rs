@@ -181,8 +181,9 @@ pub struct IdealizedArgs {
     pub sac_ellipse_angle: Option<f64>,
     #[command(flatten)]
     pub crescent: CrescentArgs,
+    /// Boxed: the subcommands' arguments are one enum, and this group would make it large.
     #[command(flatten)]
-    pub iliacs: IliacArgs,
+    pub iliacs: Box<IliacArgs>,
     /// Which regions to write: layered (lumen, ilt, intima, media, adventitia), wall (lumen, ilt,
     /// wall) or aneupy (AneuPy's solids: aneurysm_fluid, aneurysm_intima_ILT, media_solid,
     /// adventitia_solid).
@@ -227,7 +228,7 @@ pub struct IliacArgs {
 impl IliacArgs {
     /// The request's iliacs: `None` without `--iliacs`, and an error for an iliac option
     /// given without it (it would silently change nothing).
-    fn request(&self) -> Result<Option<aneumesh::IliacsRequest>, Error> {
+    fn request(&self) -> Result<Option<Box<aneumesh::IliacsRequest>>, Error> {
         let r = aneumesh::IliacsRequest {
             iliac_radius: self.iliac_radius,
             iliac_radius_left: self.iliac_radius_left,
@@ -239,7 +240,7 @@ impl IliacArgs {
             crotch_radius: self.crotch_radius,
         };
         if self.iliacs {
-            return Ok(Some(r));
+            return Ok(Some(Box::new(r)));
         }
         match r.values().iter().find(|(_, v)| v.is_some()) {
             Some((k, _)) => Err(Error::Input(format!("{k}: needs --iliacs (it shapes the iliac bifurcation)"))),
@@ -698,7 +699,7 @@ mod tests {
             ilt_angle: Some(45.0),
             ilt_width: Some(239.99999999999997),
             regions: RegionSet::Aneupy,
-            iliacs: Some(aneumesh::IliacsRequest {
+            iliacs: Some(Box::new(aneumesh::IliacsRequest {
                 iliac_radius: Some(3.25),
                 iliac_radius_left: Some(3.0),
                 iliac_radius_right: None,
@@ -707,7 +708,7 @@ mod tests {
                 iliac_angle_right: Some(35.0),
                 iliac_length: Some(45.5),
                 crotch_radius: Some(4.0),
-            }),
+            })),
         };
         round_trip(&Request { model: ModelRequest::Idealized(every), options: unusual_options() });
         let with_defaults = aneumesh::Idealized { iliacs: Some(Default::default()), ..Default::default() };
