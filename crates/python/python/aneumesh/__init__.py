@@ -146,7 +146,8 @@ class Surface:
         vertices: (N, 3) float64 positions [mm].
         triangles: (M, 3) uint32 vertex indices, counter-clockwise seen from outside.
         face_tags: (M,) uint32 face tag id per triangle (1 ``lumen_wall``, ..., 10 r + 1
-            ``<region>_inlet``, 10 r + 2 ``<region>_outlet``; :attr:`face_tag_names`).
+            ``<region>_inlet``, 10 r + 2 ``<region>_outlet``, 300 + 10 r + 1 and + 2
+            ``<region>_outlet_left_iliac`` / ``_right_iliac``; :attr:`face_tag_names`).
         global_node_ids: (N,) uint32 id of each vertex in the whole model (1-based, the VTP
             files' ``GlobalNodeID``).
     """
