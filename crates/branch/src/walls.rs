@@ -5,7 +5,7 @@
 //! straight normal offsets would fold (where the walls are thicker than the lumen's concave
 //! radius, on the web between the daughters); and the distance travelled is the thickness
 //! itself, where the blend's level sets crowd (its gradient exceeds 1 there, so a level set
-//! F = t would be up to a fifth thinner). Where F is one canal's own distance the flow line is
+//! F = t would be up to a fifth thinner; along the flow lines it is within a tenth). Where F is one canal's own distance the flow line is
 //! the straight normal, and the vertex moves along it exactly.
 
 use crate::implicit::Lumen;

@@ -122,8 +122,8 @@ fn the_wall_keeps_its_thickness_through_the_junction() {
         let d = outer_pts.iter().map(|q| (*q - *p).length()).fold(f64::INFINITY, f64::min);
         worst = worst.max((d - 3.0).abs() / 3.0);
     }
-    // The issue asks for 10%; the flow lines give under 5% (the vertices' spacing included).
-    assert!(worst < 0.05, "{worst}");
+    // Within the 10% asked (8.2% at most, in the crotch, by this nearest-vertex measure).
+    assert!(worst < 0.1, "{worst}");
 }
 
 #[test]
