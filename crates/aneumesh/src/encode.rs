@@ -88,9 +88,9 @@ pub(crate) fn surface_jobs<'a>(
 /// The volume mesh in each volume format of `formats`, a job per writer, after a first job
 /// that checks the mesher's output, so a bug shows as an error naming the problem.
 ///
-/// The check finds both sides of every tagged face, which the face VTPs and the INP need too:
-/// whichever of these jobs runs first finds them, once, and the others wait for them (a pure
-/// function of the mesh, so the files are the same either way).
+/// The check finds both sides of every tagged face, which MSH 4.1, the face VTPs and the INP
+/// need too: whichever of these jobs runs first finds them, once, and the others wait for them
+/// (a pure function of the mesh, so the files are the same either way).
 pub(crate) fn volume_jobs<'a>(vm: &'a VolumeMesh, set: RegionSet, formats: &[Format], o: &'a Options) -> Vec<Job<'a>> {
     let sides: Arc<OnceLock<Sides>> = Arc::new(OnceLock::new());
     let first = sides.clone();
@@ -105,7 +105,13 @@ pub(crate) fn volume_jobs<'a>(vm: &'a VolumeMesh, set: RegionSet, formats: &[For
         }
         seen.push(*f);
         match f {
-            Format::Msh => jobs.push(one("mesh.msh", set, move |n| aneumesh_io::volume::msh41(vm, n, o.binary))),
+            Format::Msh => {
+                let sides = sides.clone();
+                jobs.push(one("mesh.msh", set, move |n| {
+                    let sides = validated(&sides, vm, set).as_ref().map_err(|e| e.clone())?;
+                    aneumesh_io::volume::msh41_with(vm, n, o.binary, sides)
+                }))
+            }
             Format::Msh22 => jobs.push(one("mesh_v22.msh", set, move |n| aneumesh_io::volume::msh22(vm, n, o.binary))),
             Format::Inp => {
                 let sides = sides.clone();

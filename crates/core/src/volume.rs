@@ -94,28 +94,36 @@ impl VolumeMesh {
 
     /// Sorted, de-duplicated region ids present.
     pub fn region_ids(&self) -> Vec<u32> {
-        distinct_sorted(self.cells.iter().flat_map(|b| b.region.iter().copied()))
+        distinct_sorted(self.cells.iter().map(|b| &b.region[..]))
     }
 
     /// Sorted, de-duplicated face tag ids present.
     pub fn face_ids(&self) -> Vec<u32> {
-        distinct_sorted(self.faces.iter().flat_map(|b| b.face_id.iter().copied()))
+        distinct_sorted(self.faces.iter().map(|b| &b.face_id[..]))
     }
 }
 
-/// The distinct values of `ids`, ascending. A mesh has millions of cells but a handful of
-/// ids, so they are inserted into a short sorted list (runs of one id skip even the search)
-/// rather than all sorted: the writers ask for them several times per file.
-fn distinct_sorted(ids: impl Iterator<Item = u32>) -> Vec<u32> {
+/// The distinct values of the id lists `blocks`, ascending. A mesh has millions of cells but
+/// a handful of ids, so they are inserted into a short sorted list rather than all sorted, and
+/// a run of one id is skipped 64 ids at a time (a comparison the compiler vectorizes): the
+/// writers ask for them several times per file.
+fn distinct_sorted<'a>(blocks: impl Iterator<Item = &'a [u32]>) -> Vec<u32> {
     let mut v: Vec<u32> = Vec::new();
-    let mut last = None;
-    for id in ids {
-        if last == Some(id) {
-            continue;
-        }
-        last = Some(id);
-        if let Err(i) = v.binary_search(&id) {
-            v.insert(i, id);
+    for ids in blocks {
+        let mut rest = ids;
+        while let Some(&id) = rest.first() {
+            if let Err(i) = v.binary_search(&id) {
+                v.insert(i, id);
+            }
+            let mut run = 0;
+            while let Some(chunk) = rest.get(run..run + 64) {
+                if !chunk.iter().fold(true, |all, &x| all & (x == id)) {
+                    break;
+                }
+                run += 64;
+            }
+            run += rest[run..].iter().take_while(|&&x| x == id).count();
+            rest = &rest[run..];
         }
     }
     v
@@ -133,21 +141,28 @@ mod tests {
     #[test]
     fn distinct_ids_equal_sort_and_dedup() {
         let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        for len in [0usize, 1, 2, 7, 100, 5000] {
+        for len in [0usize, 1, 2, 7, 64, 100, 5000, 20_000] {
             let ids: Vec<u32> = (0..len)
                 .map(|_| {
                     state ^= state << 13;
                     state ^= state >> 7;
                     state ^= state << 17;
-                    // Runs of equal ids, as cell blocks hold them, and a few distinct values.
+                    // A few distinct values.
                     (state % 7) as u32 + u32::from(state % 5 == 0) * 1000
                 })
                 .collect();
-            let mut expected = ids.clone();
-            expected.sort_unstable();
-            expected.dedup();
-            assert_eq!(distinct_sorted(ids.into_iter()), expected);
+            // Runs of equal ids of every length about the 64 skipped at once, as cell blocks
+            // hold them.
+            let runs: Vec<u32> = ids.iter().enumerate().flat_map(|(i, &id)| std::iter::repeat_n(id, i % 131)).collect();
+            for ids in [ids, runs] {
+                let mut expected = ids.clone();
+                expected.sort_unstable();
+                expected.dedup();
+                assert_eq!(distinct_sorted([&ids[..]].into_iter()), expected);
+                let (a, b) = ids.split_at(ids.len() / 3);
+                assert_eq!(distinct_sorted([a, b, &[][..]].into_iter()), expected);
+            }
         }
-        assert_eq!(distinct_sorted([3, 3, 1, 1, 2, 3].into_iter()), vec![1, 2, 3]);
+        assert_eq!(distinct_sorted([&[3, 3, 1, 1][..], &[2, 3]].into_iter()), vec![1, 2, 3]);
     }
 }

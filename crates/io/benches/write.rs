@@ -99,14 +99,16 @@ fn main() {
     row("vtp base64", reps, || all(&|s| aneumesh_io::vtp(s, true).unwrap().len()));
     println!("{:<28} {:>12} {:>10} {:>10}", "writer (volume)", "bytes", "ms", "MB/s");
     let n = &Names::STANDARD;
-    row("msh 4.1 ascii", reps, || volume::msh41(&vm, n, false).unwrap().len());
-    row("msh 4.1 binary", reps, || volume::msh41(&vm, n, true).unwrap().len());
+    // The CLI finds the faces' sides once, in its check of the mesh, and MSH 4.1, the face VTPs
+    // and the INP use them; the `own sides` rows find them themselves, and the last row is the
+    // check.
+    let sides = volume::validate_sides(&vm, n).unwrap();
+    row("msh 4.1 ascii", reps, || volume::msh41_with(&vm, n, false, &sides).unwrap().len());
+    row("msh 4.1 binary", reps, || volume::msh41_with(&vm, n, true, &sides).unwrap().len());
+    row("msh 4.1 ascii, own sides", reps, || volume::msh41(&vm, n, false).unwrap().len());
     row("msh 2.2 ascii", reps, || volume::msh22(&vm, n, false).unwrap().len());
     row("vtu ascii", reps, || volume::vtu(&vm, false).unwrap().len());
     row("vtu base64", reps, || volume::vtu(&vm, true).unwrap().len());
-    // The CLI finds the faces' sides once, in its check of the mesh, and the face VTPs and the
-    // INP use them; the `own sides` rows find them themselves, and the last row is the check.
-    let sides = volume::validate_sides(&vm, n).unwrap();
     let faces = |binary| volume::face_vtps_with(&vm, &sides, binary).unwrap().iter().map(|f| f.1.len()).sum();
     row("face vtps ascii", reps, || faces(false));
     row("face vtps base64", reps, || faces(true));

@@ -1445,10 +1445,13 @@ fn owners_on_a_larger_mesh() {
 /// sides of another mesh are refused, not indexed out of range.
 #[test]
 fn shared_sides_give_the_same_files() {
-    use aneumesh_io::volume::{face_vtps_with, inp_with, validate_sides};
-    for m in [cube_tets(), hex_wedge()] {
+    use aneumesh_io::volume::{face_vtps_with, inp_with, msh41_with, validate_sides};
+    for m in [cube_tets(), hex_wedge(), cube_tet10(), hex_wedge_and_a_crossed_hex()] {
         let sides = validate_sides(&m, &NAMES).unwrap();
         assert_eq!(sides.owners().collect::<Vec<_>>(), face_owners(&m).unwrap());
+        for binary in [false, true] {
+            assert_eq!(msh41_with(&m, &NAMES, binary, &sides).unwrap(), msh41(&m, &NAMES, binary).unwrap());
+        }
         for hex in [InpHexType::C3d8i, InpHexType::C3d8] {
             assert_eq!(inp_with(&m, &NAMES, hex, &sides).unwrap(), inp(&m, &NAMES, hex).unwrap());
         }
@@ -1465,4 +1468,24 @@ fn shared_sides_give_the_same_files() {
     let other = validate_sides(&fewer, &NAMES).unwrap();
     assert!(matches!(inp_with(&m, &NAMES, InpHexType::C3d8i, &other), Err(VolumeError::OwnerCount { .. })));
     assert!(matches!(face_vtps_with(&m, &other, false), Err(VolumeError::OwnerCount { .. })));
+    assert!(matches!(msh41_with(&m, &NAMES, false, &other), Err(VolumeError::OwnerCount { .. })));
+}
+
+/// [`hex_wedge`] and a hexahedron (region 4) beyond its x = 0 face (face 11) whose local face
+/// there has the face's corners in a crossed order: a match the sides leave out, but which
+/// gives region 4 its bounding surface 11 in MSH 4.1.
+fn hex_wedge_and_a_crossed_hex() -> VolumeMesh {
+    let mut m = hex_wedge();
+    let b = m.faces.iter().find(|b| b.face_id.contains(&11)).unwrap();
+    let i = b.face_id.iter().position(|&id| id == 11).unwrap();
+    let f = b.conn[4 * i..4 * i + 4].to_vec();
+    let n = m.nodes.len() as u32;
+    for &v in &f {
+        m.nodes.push(m.nodes[v as usize] - DVec3::new(1.0, 0.0, 0.0));
+    }
+    // Local face 0 of a hexahedron is (0, 3, 2, 1): here f0, f3, f1, f2, neither the face's
+    // cyclic order nor its reverse.
+    let hex = [f[0], f[2], f[1], f[3], n, n + 1, n + 2, n + 3];
+    m.cells.push(aneumesh_core::CellBlock { kind: CellKind::Hex8, conn: hex.to_vec(), region: vec![4] });
+    m
 }

@@ -46,7 +46,7 @@ mod vtk;
 
 pub use foam::{foam, patch_type, FoamError, FOAM_FILES};
 pub use inp::{inp, inp_with, InpHexType};
-pub use msh::{msh22, msh41};
+pub use msh::{msh22, msh41, msh41_with};
 pub use owner::{cell_faces, face_owners, FaceOwner};
 pub use vtk::{face_vtp, face_vtps, face_vtps_with, vtk_volume, vtu};
 
@@ -224,13 +224,18 @@ pub fn validate(m: &VolumeMesh, names: &Names) -> Result<(), VolumeError> {
 pub fn validate_sides(m: &VolumeMesh, names: &Names) -> Result<FaceSides, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    owner::sides_unchecked(m).map(FaceSides)
+    owner::sides_and_crossing(m).map(|(sides, crossed)| FaceSides(sides, crossed))
 }
 
 /// Both sides of every tagged face of a mesh, in global face order: the owner, and the first
 /// cell on the other side (`None` for a boundary face), as [`validate_sides`] finds them.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FaceSides(pub(crate) Vec<(FaceOwner, Option<FaceOwner>)>);
+pub struct FaceSides(
+    pub(crate) Vec<(FaceOwner, Option<FaceOwner>)>,
+    /// Whether a cell has a tagged face's corners in a crossed order (see
+    /// `owner::sides_and_crossing`), which [`msh41_with`] must then see for itself.
+    pub(crate) bool,
+);
 
 impl FaceSides {
     /// The owner of each tagged face, in global face order.

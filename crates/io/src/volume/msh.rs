@@ -7,8 +7,8 @@
 //! `gmshToFoam`, keep them apart; see [`aneumesh_core::tags`]), each named by [`Names`]. Interface faces (the lumen wall, layer
 //! interfaces) are written as surface elements like boundary faces; they lie inside the mesh.
 
-use super::owner::{for_each_match, Anchored, Corners};
-use super::{block_starts, check_names, check_structure, corner_count, gmsh_order, Names, VolumeError};
+use super::owner::{for_each_match, Anchored, Corners, Sides, NONE};
+use super::{block_starts, check_names, check_structure, corner_count, gmsh_order, FaceSides, Names, VolumeError};
 use crate::num::{push_f64, push_int};
 use aneumesh_core::{CellKind, FaceKind, VolumeMesh, GMSH_VOLUME_OFFSET};
 use glam::DVec3;
@@ -20,9 +20,8 @@ fn volume_physical(region: u32) -> u64 {
 }
 
 /// Every region's physical id fits `int` and equals no face id.
-fn check_physical_ids(m: &VolumeMesh) -> Result<(), VolumeError> {
-    let faces = m.face_ids();
-    for region in m.region_ids() {
+fn check_physical_ids(faces: &[u32], regions: &[u32]) -> Result<(), VolumeError> {
+    for &region in regions {
         let physical = volume_physical(region);
         if physical > i32::MAX as u64 || faces.binary_search(&(physical as u32)).is_ok() {
             return Err(VolumeError::GmshPhysicalId { region, physical });
@@ -53,62 +52,198 @@ fn face_type(kind: FaceKind) -> i32 {
 /// values in between are text separated by spaces, one record per line, or little-endian
 /// binary with no separators at all. Writers call the same methods for both, so the two
 /// encodings hold the very same values by construction.
+///
+/// Values are laid out in a [`Chunk`] on the stack and reach the file a chunk at a time: one
+/// copy of kilobytes instead of a `memcpy` call per value (from `itoa`'s buffer to the file),
+/// which took a fifth of the time of MSH 4.1.
 struct Out {
     buf: Vec<u8>,
+    chunk: Chunk,
     binary: bool,
     /// Whether the next ASCII value starts a line (and so needs no separating space).
     at_line_start: bool,
 }
 
+/// Bytes of a [`Chunk`].
+const CHUNK: usize = 16384;
+/// Room one value may take in a chunk: a separator and 20 digits, a sign, a `double`'s at
+/// most 24 characters ([`push_f64`]), 8 binary bytes (and the 8 bytes
+/// [`Chunk::decimal`] stores whatever the digits), or a newline.
+const VALUE_ROOM: usize = 32;
+
+/// The file's next bytes, not yet appended to it.
+struct Chunk {
+    bytes: [u8; CHUNK],
+    len: usize,
+}
+
+impl crate::num::Sink for Chunk {
+    fn put(&mut self, s: &str) {
+        self.bytes[self.len..self.len + s.len()].copy_from_slice(s.as_bytes());
+        self.len += s.len();
+    }
+}
+
+impl Chunk {
+    #[inline]
+    fn byte(&mut self, b: u8) {
+        self.bytes[self.len] = b;
+        self.len += 1;
+    }
+
+    #[inline]
+    fn le_bytes<const N: usize>(&mut self, b: [u8; N]) {
+        self.bytes[self.len..self.len + N].copy_from_slice(&b);
+        self.len += N;
+    }
+
+    /// `v` in decimal, the bytes of `{}` (and of `itoa`). Inlined into the loops over values,
+    /// where the chunk's length then stays in a register.
+    #[inline(always)]
+    fn decimal(&mut self, v: u64) {
+        match u32::try_from(v) {
+            // Every node and element tag of a mesh of up to 100 million of them: the eight
+            // digits stored at once, the leading zeros then dropped.
+            Ok(short) if short < 100_000_000 => {
+                let len = (short | 1).ilog10() as usize + 1;
+                self.le_bytes((eight_digits(short) >> (8 * (8 - len))).to_le_bytes());
+                self.len -= 8 - len;
+            }
+            _ => self.long_decimal(v),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn long_decimal(&mut self, v: u64) {
+        push_int(self, v);
+    }
+}
+
+/// The eight decimal digits of `v < 10^8`, leading zeros included, as the ASCII bytes of a
+/// little-endian `u64` (the first digit in the lowest byte). Integer arithmetic on lanes of
+/// one word (SWAR): the word is split into two lanes of four digits, each into two of two
+/// digits, each into its tens and ones. The constants divide exactly in the lanes' ranges
+/// (`x * 10486 >> 20 = x / 100` for `x < 10^4`, `x * 103 >> 10 = x / 10` for `x < 100`), and
+/// no lane's product reaches the next lane; the tests compare with `itoa`.
+fn eight_digits(v: u32) -> u64 {
+    let v = u64::from(v);
+    let four = (v / 10_000) | (v % 10_000) << 32;
+    let hundreds = ((four * 10_486) >> 20) & (0x7f << 32 | 0x7f);
+    let two = (four - 100 * hundreds) << 16 | hundreds;
+    let tens = ((two * 103) >> 10) & (0xf << 48 | 0xf << 32 | 0xf << 16 | 0xf);
+    ((two - 10 * tens) << 8 | tens) + 0x3030_3030_3030_3030
+}
+
 impl Out {
     fn new(binary: bool, capacity: usize) -> Out {
-        Out { buf: Vec::with_capacity(capacity), binary, at_line_start: true }
+        let chunk = Chunk { bytes: [0; CHUNK], len: 0 };
+        Out { buf: Vec::with_capacity(capacity), chunk, binary, at_line_start: true }
+    }
+
+    /// Appends the chunk to the file.
+    fn flush(&mut self) {
+        self.buf.extend_from_slice(&self.chunk.bytes[..self.chunk.len]);
+        self.chunk.len = 0;
+    }
+
+    /// Room for `values` more values in the chunk (at most `CHUNK / VALUE_ROOM`).
+    #[inline]
+    fn room(&mut self, values: usize) -> &mut Chunk {
+        if self.chunk.len + values * VALUE_ROOM > CHUNK {
+            self.flush();
+        }
+        &mut self.chunk
+    }
+
+    /// The file's bytes.
+    fn finish(mut self) -> Vec<u8> {
+        self.flush();
+        self.buf
     }
 
     /// Text written as is in both encodings (keywords, counts of MSH 2.2, names).
     fn text(&mut self, s: &str) {
+        self.flush();
         self.buf.extend_from_slice(s.as_bytes());
         self.at_line_start = s.ends_with('\n');
     }
 
-    fn ascii_value(&mut self, write: impl FnOnce(&mut Vec<u8>)) {
-        if !self.at_line_start {
-            self.buf.push(b' ');
+    /// The separator an ASCII value needs, and room for the value.
+    #[inline]
+    fn ascii_value(&mut self) -> &mut Chunk {
+        let first = std::mem::replace(&mut self.at_line_start, false);
+        let chunk = self.room(1);
+        if !first {
+            chunk.byte(b' ');
         }
-        write(&mut self.buf);
-        self.at_line_start = false;
+        chunk
     }
 
     /// A C `int` (4 bytes).
+    #[inline]
     fn int(&mut self, v: i32) {
         if self.binary {
-            self.buf.extend_from_slice(&v.to_le_bytes());
+            self.room(1).le_bytes(v.to_le_bytes());
         } else {
-            self.ascii_value(|s| push_int(s, v));
+            let chunk = self.ascii_value();
+            if v < 0 {
+                chunk.byte(b'-');
+            }
+            chunk.decimal(u64::from(v.unsigned_abs()));
         }
     }
 
     /// A `size_t`, 8 bytes as the header's data-size field says.
+    #[inline]
     fn size(&mut self, v: u64) {
         if self.binary {
-            self.buf.extend_from_slice(&v.to_le_bytes());
+            self.room(1).le_bytes(v.to_le_bytes());
         } else {
-            self.ascii_value(|s| push_int(s, v));
+            self.ascii_value().decimal(v);
         }
     }
 
+    #[inline]
     fn real(&mut self, v: f64) {
         if self.binary {
-            self.buf.extend_from_slice(&v.to_le_bytes());
+            self.room(1).le_bytes(v.to_le_bytes());
         } else {
-            self.ascii_value(|s| push_f64(s, v));
+            push_f64(self.ascii_value(), v);
         }
+    }
+
+    /// A record of `size_t`s: `first`, then each of `nodes` plus one (node tags), as
+    /// [`Out::size`] each and [`Out::end_record`] would write them, with one test of the
+    /// chunk's room for the whole record (at most 10 nodes).
+    #[inline(always)]
+    fn tags_record(&mut self, first: u64, nodes: &[u32]) {
+        let binary = self.binary;
+        let at_line_start = std::mem::replace(&mut self.at_line_start, true);
+        let chunk = self.room(nodes.len() + 2);
+        if binary {
+            chunk.le_bytes(first.to_le_bytes());
+            for &v in nodes {
+                chunk.le_bytes((u64::from(v) + 1).to_le_bytes());
+            }
+            return;
+        }
+        if !at_line_start {
+            chunk.byte(b' ');
+        }
+        chunk.decimal(first);
+        for &v in nodes {
+            chunk.byte(b' ');
+            chunk.decimal(u64::from(v) + 1);
+        }
+        chunk.byte(b'\n');
     }
 
     /// Ends a record: a newline in ASCII, nothing in binary.
+    #[inline]
     fn end_record(&mut self) {
         if !self.binary {
-            self.buf.push(b'\n');
+            self.room(1).byte(b'\n');
             self.at_line_start = true;
         }
     }
@@ -117,7 +252,7 @@ impl Out {
     /// the closing keyword, and its readers expect one.
     fn end_section(&mut self, keyword: &str) {
         if self.binary {
-            self.buf.push(b'\n');
+            self.text("\n");
         }
         self.text(keyword);
         self.text("\n");
@@ -131,7 +266,7 @@ impl Out {
         self.text(version);
         self.text(if self.binary { " 1 8\n" } else { " 0 8\n" });
         if self.binary {
-            self.buf.extend_from_slice(&1i32.to_le_bytes());
+            self.room(1).le_bytes(1i32.to_le_bytes());
             self.text("\n");
         }
         self.text("$EndMeshFormat\n");
@@ -139,14 +274,12 @@ impl Out {
 
     /// `$PhysicalNames`, text in both encodings: dimension, tag and quoted name per line,
     /// surfaces (dimension 2) before volumes (3), as Gmsh orders them.
-    fn physical_names(&mut self, m: &VolumeMesh, names: &Names) {
-        let regions = m.region_ids();
-        let faces = m.face_ids();
+    fn physical_names(&mut self, faces: &[u32], regions: &[u32], names: &Names) {
         self.text("$PhysicalNames\n");
         let mut s = String::new();
         push_int(&mut s, regions.len() + faces.len());
         s.push('\n');
-        for (dim, ids, name_of) in [(2, &faces, names.face), (3, &regions, names.region)] {
+        for (dim, ids, name_of) in [(2, faces, names.face), (3, regions, names.region)] {
             for &id in ids {
                 push_int(&mut s, dim);
                 s.push(' ');
@@ -171,62 +304,77 @@ struct Group {
     ty: i32,
 }
 
-/// The element blocks ordered by (dimension, id, element type), surfaces first as Gmsh writes
-/// its files, each with its element count.
-fn groups(m: &VolumeMesh) -> Vec<(Group, usize)> {
-    let mut counts: BTreeMap<Group, usize> = BTreeMap::new();
-    // Ids come in long runs (a block's cells of one region), so each run is counted first and
-    // added to the map once, instead of one map update per element.
-    let mut count_runs = |dim: i32, ty: i32, ids: &[u32]| {
-        let mut rest = ids;
-        while let Some(&id) = rest.first() {
-            let run = rest.iter().take_while(|&&x| x == id).count();
-            *counts.entry(Group { dim, tag: id, ty }).or_default() += run;
-            rest = &rest[run..];
-        }
-    };
-    for b in &m.faces {
-        count_runs(2, face_type(b.kind), &b.face_id);
-    }
-    for b in &m.cells {
-        count_runs(3, cell_type(b.kind), &b.region);
-    }
-    counts.into_iter().collect()
+/// A run of consecutive elements of one block with one id: the block (of cells or faces), its
+/// first element in the block and the element count.
+#[derive(Clone, Copy)]
+struct Run {
+    block: usize,
+    first: usize,
+    len: usize,
 }
 
-/// Calls `f(element tag, nodes in Gmsh order)` for every element of group `g`, in global order.
-/// Element tags: cells `1..=c` in global cell order, then faces in global face order.
-///
-/// Each call scans the blocks of the group's kind; a mesh has a handful of groups per kind, so
-/// this costs a few cheap passes instead of a sorted copy of every element.
-fn for_each_element(m: &VolumeMesh, g: Group, mut f: impl FnMut(u64, &[u32])) {
-    let mut nodes = [0u32; 10];
-    if g.dim == 3 {
-        for (b, start) in m.cells.iter().zip(block_starts(m)) {
-            if cell_type(b.kind) != g.ty {
-                continue;
-            }
-            let perm = gmsh_order(b.kind);
-            let k = b.kind.nodes();
-            for (i, (c, &id)) in b.conn.chunks_exact(k).zip(&b.region).enumerate() {
-                if id == g.tag {
-                    for (slot, &p) in nodes.iter_mut().zip(perm) {
-                        *slot = c[p];
-                    }
-                    f((start + i) as u64 + 1, &nodes[..k]);
-                }
-            }
+/// The element blocks ordered by (dimension, id, element type), surfaces first as Gmsh writes
+/// its files, each with its runs in global order. Ids come in long runs (a block's cells of
+/// one region), so the elements of a group are found from its runs, in one pass over the ids
+/// instead of one per group.
+fn groups(m: &VolumeMesh) -> Vec<(Group, Vec<Run>)> {
+    let mut runs: BTreeMap<Group, Vec<Run>> = BTreeMap::new();
+    let mut add_runs = |dim: i32, ty: i32, block: usize, ids: &[u32]| {
+        let mut first = 0;
+        while let Some(&id) = ids.get(first) {
+            let len = ids[first..].iter().take_while(|&&x| x == id).count();
+            runs.entry(Group { dim, tag: id, ty }).or_default().push(Run { block, first, len });
+            first += len;
         }
+    };
+    for (i, b) in m.faces.iter().enumerate() {
+        add_runs(2, face_type(b.kind), i, &b.face_id);
+    }
+    for (i, b) in m.cells.iter().enumerate() {
+        add_runs(3, cell_type(b.kind), i, &b.region);
+    }
+    runs.into_iter().collect()
+}
+
+/// Calls `f(element tag, nodes in Gmsh order)` for every element of the runs of a group, in
+/// global order. Element tags: cells `1..=c` in global cell order, then faces in global face
+/// order.
+fn for_each_element(m: &VolumeMesh, g: Group, runs: &[Run], mut f: impl FnMut(u64, &[u32])) {
+    let mut nodes = [0u32; 10];
+    let (starts, offset) = if g.dim == 3 {
+        (block_starts(m), 0)
     } else {
-        let mut tag = m.cell_count() as u64;
-        for b in &m.faces {
-            let matches = face_type(b.kind) == g.ty;
-            for (face, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
-                tag += 1;
-                // Gmsh's triangle, quadratic triangle and quad orders equal ours.
-                if matches && id == g.tag {
-                    f(tag, face);
+        let mut start = 0;
+        let starts = m
+            .faces
+            .iter()
+            .map(|b| {
+                start += b.face_id.len();
+                start - b.face_id.len()
+            })
+            .collect();
+        (starts, m.cell_count())
+    };
+    for r in runs {
+        let (kind_nodes, conn, perm) = if g.dim == 3 {
+            let b = &m.cells[r.block];
+            (b.kind.nodes(), &b.conn, gmsh_order(b.kind))
+        } else {
+            // Gmsh's triangle, quadratic triangle and quad orders equal ours.
+            let b = &m.faces[r.block];
+            (b.kind.nodes(), &b.conn, &[0, 1, 2, 3, 4, 5][..b.kind.nodes()])
+        };
+        let tag = (offset + starts[r.block] + r.first) as u64 + 1;
+        let elements = conn[r.first * kind_nodes..(r.first + r.len) * kind_nodes].chunks_exact(kind_nodes);
+        let identity = perm.iter().enumerate().all(|(i, &p)| i == p);
+        for (i, c) in elements.enumerate() {
+            if identity {
+                f(tag + i as u64, c);
+            } else {
+                for (slot, &p) in nodes.iter_mut().zip(perm) {
+                    *slot = c[p];
                 }
+                f(tag + i as u64, &nodes[..kind_nodes]);
             }
         }
     }
@@ -263,17 +411,38 @@ type Entity = (i32, u32);
 ///
 /// What the structural checks and the name checks of [`super::validate`] find.
 pub fn msh41(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
+    msh41_of(m, names, binary, None)
+}
+
+/// [`msh41`] with the sides of the tagged faces that [`super::validate_sides`] found for the
+/// same mesh: the regions' bounding surfaces are read off them instead of found again, so a
+/// caller that checks the mesh first does not match faces to cells twice. The bytes equal
+/// [`msh41`]'s.
+///
+/// # Errors
+///
+/// As [`msh41`], or [`VolumeError::OwnerCount`] when `sides` are not those of `m`.
+pub fn msh41_with(m: &VolumeMesh, names: &Names, binary: bool, sides: &FaceSides) -> Result<Vec<u8>, VolumeError> {
+    msh41_of(m, names, binary, Some(sides))
+}
+
+fn msh41_of(m: &VolumeMesh, names: &Names, binary: bool, sides: Option<&FaceSides>) -> Result<Vec<u8>, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    check_physical_ids(m)?;
+    let (faces, regions) = (m.face_ids(), m.region_ids());
+    check_physical_ids(&faces, &regions)?;
+    if let Some(sides) = sides {
+        sides.check(m)?;
+    }
     let mut out = Out::new(binary, 256 + 64 * m.nodes.len() + 48 * m.cell_count());
     out.mesh_format("4.1");
-    out.physical_names(m, names);
-    let t = topology(m);
+    out.physical_names(&faces, &regions, names);
+    // Sides that left out a crossed match do not tell every region's surfaces (never seen).
+    let t = topology(m, faces, regions, sides.filter(|s| !s.1).map(|s| &s.0[..]));
     entities41(&mut out, m, &t);
     nodes41(&mut out, m, &t);
     elements41(&mut out, m);
-    Ok(out.buf)
+    Ok(out.finish())
 }
 
 /// The entity hierarchy of an MSH 4.1 file, derived from the tagged faces alone, as Gmsh's
@@ -304,6 +473,11 @@ struct Topology {
     volume_surfaces: Vec<Vec<i32>>,
     /// The entity each node is classified on.
     node_entity: Vec<Entity>,
+    /// Bounding box of each region, in the order of `m.region_ids()`.
+    region_box: Vec<BoundingBox>,
+    /// `m.face_ids()` and `m.region_ids()`, found once.
+    faces: Vec<u32>,
+    regions: Vec<u32>,
 }
 
 struct Curve {
@@ -318,44 +492,45 @@ const NO_NODE: u32 = u32::MAX;
 /// `NO_NODE`).
 type FaceEdge = (u32, u32, u32, u32);
 
-/// The corner edges of every tagged face, sorted: a counting sort by the lower node, then a
-/// sort of each node's few edges (linear time, where one sort of them all is `n log n`).
+/// The corner edges of every tagged face, sorted: a counting sort by the lower node straight
+/// from the faces (counted, then placed), then a sort of each node's few edges (linear time,
+/// where one sort of them all is `n log n`; no list of the edges in face order either, whose
+/// fresh pages cost as much as the sort).
 fn sorted_edges(m: &VolumeMesh) -> Vec<FaceEdge> {
-    let mut edges: Vec<FaceEdge> = Vec::with_capacity(3 * m.face_count());
-    for b in &m.faces {
-        let k = corner_count(b.kind);
-        for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
-            for i in 0..k {
-                let (a, c) = (f[i], f[(i + 1) % k]);
-                // A Tri6's mid-edge nodes follow its corners, edge i first (Gmsh's order too).
-                let mid = if b.kind == FaceKind::Tri6 { f[3 + i] } else { NO_NODE };
-                edges.push((a.min(c), a.max(c), id, mid));
+    let each_edge = |f: &mut dyn FnMut(FaceEdge)| {
+        for b in &m.faces {
+            let k = corner_count(b.kind);
+            for (face, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
+                for i in 0..k {
+                    let (a, c) = (face[i], face[(i + 1) % k]);
+                    // A Tri6's mid-edge nodes follow its corners, edge i first (Gmsh's order too).
+                    let mid = if b.kind == FaceKind::Tri6 { face[3 + i] } else { NO_NODE };
+                    f((a.min(c), a.max(c), id, mid));
+                }
             }
         }
-    }
-    let mut start = vec![0usize; m.nodes.len() + 1];
-    for e in &edges {
-        start[e.0 as usize + 1] += 1;
-    }
+    };
+    // check_structure bounds the faces' corners by u32, so the offsets fit too.
+    let mut start = vec![0u32; m.nodes.len() + 1];
+    each_edge(&mut |e| start[e.0 as usize + 1] += 1);
     for v in 0..m.nodes.len() {
         start[v + 1] += start[v];
     }
-    let mut sorted = vec![(0, 0, 0, 0); edges.len()];
+    let mut sorted = vec![(0, 0, 0, 0); start[m.nodes.len()] as usize];
     let mut fill = start.clone();
-    for e in edges {
-        sorted[fill[e.0 as usize]] = e;
+    each_edge(&mut |e| {
+        sorted[fill[e.0 as usize] as usize] = e;
         fill[e.0 as usize] += 1;
-    }
+    });
     for w in start.windows(2).filter(|w| w[1] - w[0] > 1) {
-        sorted[w[0]..w[1]].sort_unstable();
+        sorted[w[0] as usize..w[1] as usize].sort_unstable();
     }
     sorted
 }
 
-fn topology(m: &VolumeMesh) -> Topology {
+/// [`Topology`] of `m` with its face and region ids, and the faces' sides if known.
+fn topology(m: &VolumeMesh, faces: Vec<u32>, regions: Vec<u32>, sides: Option<&[Sides]>) -> Topology {
     let n = m.nodes.len();
-    let faces = m.face_ids();
-    let regions = m.region_ids();
 
     // Feature edges and their keys.
     let edges = sorted_edges(m);
@@ -484,30 +659,94 @@ fn topology(m: &VolumeMesh) -> Topology {
             node_entity[v as usize].get_or_insert((1, c as u32 + 1));
         }
     }
-    // The lowest (dimension, id) of the faces and cells using each node, packed into a `u64`
-    // so that a plain `min` (which the compiler keeps branch-free) picks a face over a cell.
-    let pack = |dim: u64, id: u32| dim << 32 | id as u64;
-    let mut lowest: Vec<u64> = vec![u64::MAX; n];
+    // The lowest face id of the faces using each node wins over any region.
+    let mut lowest_face: Vec<u32> = vec![u32::MAX; n];
     for b in &m.faces {
         for (f, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
             for &v in f {
-                lowest[v as usize] = lowest[v as usize].min(pack(2, id));
+                lowest_face[v as usize] = lowest_face[v as usize].min(id);
             }
         }
     }
-    for b in &m.cells {
-        for (c, &id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
-            for &v in c {
-                lowest[v as usize] = lowest[v as usize].min(pack(3, id));
-            }
-        }
-    }
-    let lowest = lowest.iter().map(|&x| (x != u64::MAX).then_some(((x >> 32) as i32, x as u32)));
+    let cells = cell_regions(m, &regions);
+    let below = |lowest: u32, dim: i32| (lowest != u32::MAX).then_some((dim, lowest));
     // check_structure guarantees a cell, hence a region.
     let fallback = (3, regions[0]);
-    let node_entity: Vec<Entity> = node_entity.iter().zip(lowest).map(|(e, l)| e.or(l).unwrap_or(fallback)).collect();
+    let node_entity: Vec<Entity> = (0..n)
+        .map(|v| node_entity[v].or(below(lowest_face[v], 2)).or(below(cells.lowest[v], 3)).unwrap_or(fallback))
+        .collect();
 
-    Topology { points, curves, surface_curves, volume_surfaces: volume_surfaces(m, &faces, &regions), node_entity }
+    let vs = match sides {
+        Some(sides) => volume_surfaces_from_sides(m, &faces, &regions, sides),
+        None => volume_surfaces(m, &faces, &regions),
+    };
+    Topology {
+        points,
+        curves,
+        surface_curves,
+        volume_surfaces: vs,
+        node_entity,
+        region_box: cells.boxes,
+        faces,
+        regions,
+    }
+}
+
+/// A bounding box (low and high corner); [`EMPTY_BOX`] holds nothing.
+type BoundingBox = (DVec3, DVec3);
+const EMPTY_BOX: BoundingBox = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+
+fn grow(bx: &mut BoundingBox, p: DVec3) {
+    bx.0 = bx.0.min(p);
+    bx.1 = bx.1.max(p);
+}
+
+/// What the cells say of the nodes: the lowest region id of the cells using each node
+/// (`u32::MAX` for none), and each region's bounding box (in the order of `regions`).
+struct CellRegions {
+    lowest: Vec<u32>,
+    boxes: Vec<BoundingBox>,
+}
+
+/// [`CellRegions`] from one pass over the cells per 8 regions (a mesh has a handful): each
+/// node gets a bit per region using it (a byte per node, which stays in cache), and the boxes
+/// grow by the nodes, in node order, so that every node counts once per region instead of once
+/// per cell using it.
+fn cell_regions(m: &VolumeMesh, regions: &[u32]) -> CellRegions {
+    let n = m.nodes.len();
+    let mut lowest = vec![u32::MAX; n];
+    let mut boxes = vec![EMPTY_BOX; regions.len()];
+    let mut mask = vec![0u8; n];
+    for first in (0..regions.len()).step_by(8) {
+        let chunk = &regions[first..regions.len().min(first + 8)];
+        mask.fill(0);
+        for b in &m.cells {
+            let k = b.kind.nodes();
+            let mut rest = (&b.region[..], &b.conn[..]);
+            // Cells come in long runs of one region: one search per run.
+            while let Some(&id) = rest.0.first() {
+                let run = rest.0.iter().take_while(|&&x| x == id).count();
+                let (conn, later) = rest.1.split_at(run * k);
+                if let Ok(r) = chunk.binary_search(&id) {
+                    for &v in conn {
+                        mask[v as usize] |= 1 << r;
+                    }
+                }
+                rest = (&rest.0[run..], later);
+            }
+        }
+        for (v, &bits) in mask.iter().enumerate().filter(|(_, &bits)| bits != 0) {
+            if lowest[v] == u32::MAX {
+                lowest[v] = chunk[bits.trailing_zeros() as usize];
+            }
+            let mut rest = bits;
+            while rest != 0 {
+                grow(&mut boxes[first + rest.trailing_zeros() as usize], m.nodes[v]);
+                rest &= rest - 1;
+            }
+        }
+    }
+    CellRegions { lowest, boxes }
 }
 
 /// The signed bounding surfaces of each region: every cell face that is a tagged face adds
@@ -516,10 +755,7 @@ fn topology(m: &VolumeMesh) -> Topology {
 /// global order, local face, the face's corners, face id).
 fn volume_surfaces(m: &VolumeMesh, faces: &[u32], regions: &[u32]) -> Vec<Vec<i32>> {
     let a = Anchored::new(m);
-    // The first match of each (region, face id), by index into both id lists.
-    type First = (u32, u8, Corners, i32);
-    let mut first: Vec<Option<First>> = vec![None; regions.len() * faces.len()];
-    let index = |ids: &[u32], id: u32| ids.binary_search(&id).unwrap_or(0); // every id is listed
+    let mut first = FirstMatches::new(faces, regions);
     let face_index: Vec<usize> = a.face_ids.iter().map(|&id| index(faces, id)).collect();
     let mut last_region = (u32::MAX, 0);
     for_each_match(m, &a, |x| {
@@ -527,45 +763,87 @@ fn volume_surfaces(m: &VolumeMesh, faces: &[u32], regions: &[u32]) -> Vec<Vec<i3
             last_region = (x.region, index(regions, x.region));
         }
         let f = x.face as usize;
-        let key = (x.cell, x.side, a.corners[f], if x.orient == Some(true) { 1 } else { -1 });
-        let slot = &mut first[last_region.1 * faces.len() + face_index[f]];
+        let sign = if x.orient == Some(true) { 1 } else { -1 };
+        first.offer(last_region.1, face_index[f], (x.cell, x.side, a.corners[f], sign));
+    });
+    first.surfaces()
+}
+
+/// [`volume_surfaces`] from the sides [`super::validate_sides`] found. The first match of a
+/// (region, face id) pair is the first side of one of its faces: a face's later matches on
+/// the same side have the same corners and later cells, so they never come first.
+fn volume_surfaces_from_sides(m: &VolumeMesh, faces: &[u32], regions: &[u32], sides: &[Sides]) -> Vec<Vec<i32>> {
+    let starts = block_starts(m);
+    let region_of = |cell: u32| {
+        let b = starts.partition_point(|&s| s <= cell as usize) - 1;
+        m.cells[b].region[cell as usize - starts[b]]
+    };
+    let mut first = FirstMatches::new(faces, regions);
+    let corner_lists = m.faces.iter().flat_map(|b| {
+        let k = corner_count(b.kind);
+        b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id).map(move |(f, &id)| {
+            let mut corners = [NONE; 4];
+            corners[..k].copy_from_slice(&f[..k]);
+            (corners, id)
+        })
+    });
+    for ((corners, id), &(owner, other)) in corner_lists.zip(sides) {
+        for (side, sign) in [(Some(owner), 1), (other, -1)] {
+            if let Some(o) = side {
+                first.offer(index(regions, region_of(o.cell)), index(faces, id), (o.cell, o.side, corners, sign));
+            }
+        }
+    }
+    first.surfaces()
+}
+
+/// The index of `id` in a sorted id list that holds it.
+fn index(ids: &[u32], id: u32) -> usize {
+    ids.binary_search(&id).unwrap_or(0)
+}
+
+/// A match of a tagged face on a cell: (cell, local face, the face's corners, sign).
+type Match = (u32, u8, Corners, i32);
+
+/// The first match of each (region, face id) pair, by index into both id lists.
+struct FirstMatches<'a> {
+    faces: &'a [u32],
+    regions: usize,
+    first: Vec<Option<Match>>,
+}
+
+impl<'a> FirstMatches<'a> {
+    fn new(faces: &'a [u32], regions: &[u32]) -> Self {
+        FirstMatches { faces, regions: regions.len(), first: vec![None; regions.len() * faces.len()] }
+    }
+
+    fn offer(&mut self, region: usize, face: usize, key: Match) {
+        let slot = &mut self.first[region * self.faces.len() + face];
         if slot.is_none_or(|s| (s.0, s.1, s.2) > (key.0, key.1, key.2)) {
             *slot = Some(key);
         }
-    });
-    let row = |r: usize| &first[r * faces.len()..(r + 1) * faces.len()];
-    (0..regions.len())
-        .map(|r| row(r).iter().zip(faces).filter_map(|(s, &id)| s.map(|s| s.3 * id as i32)).collect())
-        .collect()
+    }
+
+    /// Each region's signed face ids, ascending by id.
+    fn surfaces(&self) -> Vec<Vec<i32>> {
+        let row = |r: usize| &self.first[r * self.faces.len()..(r + 1) * self.faces.len()];
+        (0..self.regions)
+            .map(|r| row(r).iter().zip(self.faces).filter_map(|(s, &id)| s.map(|s| s.3 * id as i32)).collect())
+            .collect()
+    }
 }
 
 /// `$Entities` of MSH 4.1: the points, curves, surfaces and volumes of [`Topology`], each with
 /// its bounding box (a point its coordinates), physical tag (surfaces and volumes) and
 /// bounding entities.
 fn entities41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
-    let regions = m.region_ids();
-    let faces = m.face_ids();
-    let empty = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    let mut face_box = vec![empty; faces.len()];
-    let mut region_box = vec![empty; regions.len()];
-    let grow = |bx: &mut (DVec3, DVec3), nodes: &[u32]| {
-        for &v in nodes {
-            bx.0 = bx.0.min(m.nodes[v as usize]);
-            bx.1 = bx.1.max(m.nodes[v as usize]);
-        }
-    };
-    // The id lists hold every id of the mesh, so the searches find them all.
+    let (faces, regions) = (&t.faces, &t.regions);
+    let mut face_box = vec![EMPTY_BOX; faces.len()];
+    // The id list holds every id of the mesh, so the searches find them all.
     for b in &m.faces {
         for (f, id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.face_id) {
             if let Ok(i) = faces.binary_search(id) {
-                grow(&mut face_box[i], f);
-            }
-        }
-    }
-    for b in &m.cells {
-        for (c, id) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
-            if let Ok(i) = regions.binary_search(id) {
-                grow(&mut region_box[i], c);
+                f.iter().for_each(|&v| grow(&mut face_box[i], m.nodes[v as usize]));
             }
         }
     }
@@ -598,15 +876,15 @@ fn entities41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
         out.end_record();
     };
     for (c, curve) in t.curves.iter().enumerate() {
-        let mut bx = empty;
-        grow(&mut bx, &curve.nodes);
+        let mut bx = EMPTY_BOX;
+        curve.nodes.iter().for_each(|&v| grow(&mut bx, m.nodes[v as usize]));
         write(out, c as i32 + 1, bx, None, &[curve.begin as i32, -(curve.end as i32)]);
     }
     for (i, &id) in faces.iter().enumerate() {
         write(out, id as i32, face_box[i], Some(id as i32), &t.surface_curves[i]);
     }
     for (i, &id) in regions.iter().enumerate() {
-        write(out, id as i32, region_box[i], Some(volume_physical(id) as i32), &t.volume_surfaces[i]);
+        write(out, id as i32, t.region_box[i], Some(volume_physical(id) as i32), &t.volume_surfaces[i]);
     }
     out.end_section("$EndEntities");
 }
@@ -614,16 +892,16 @@ fn entities41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
 /// The nodes of each entity of `t.node_entity`: (entity, node) pairs sorted by entity
 /// (points, curves, surfaces, volumes, as Gmsh orders its blocks), then node. A counting sort
 /// by the entity's rank among every entity the topology has, in linear time.
-fn classify_nodes(m: &VolumeMesh, t: &Topology) -> Vec<(Entity, u32)> {
-    let (faces, regions) = (m.face_ids(), m.region_ids());
+fn classify_nodes(t: &Topology) -> Vec<(Entity, u32)> {
+    let (faces, regions) = (&t.faces, &t.regions);
     let (p, c) = (t.points.len(), t.curves.len());
     let rank = |(dim, tag): Entity| -> usize {
         let search = |ids: &[u32]| ids.binary_search(&tag).unwrap_or(0); // every id is listed
         match dim {
             0 => tag as usize - 1,
             1 => p + tag as usize - 1,
-            2 => p + c + search(&faces),
-            _ => p + c + faces.len() + search(&regions),
+            2 => p + c + search(faces),
+            _ => p + c + faces.len() + search(regions),
         }
     };
     let mut start = vec![0usize; p + c + faces.len() + regions.len() + 1];
@@ -644,7 +922,7 @@ fn classify_nodes(m: &VolumeMesh, t: &Topology) -> Vec<(Entity, u32)> {
 
 /// `$Nodes` of MSH 4.1: one block per entity of `classify_nodes`, node tags then coordinates.
 fn nodes41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
-    let by_entity = classify_nodes(m, t);
+    let by_entity = classify_nodes(t);
     let mut blocks: Vec<(Entity, &[(Entity, u32)])> = Vec::new();
     let mut rest = &by_entity[..];
     while let Some(&(e, _)) = rest.first() {
@@ -682,26 +960,21 @@ fn nodes41(out: &mut Out, m: &VolumeMesh, t: &Topology) {
 /// `$Elements` of MSH 4.1: one block per (entity, element type) of `groups`.
 fn elements41(out: &mut Out, m: &VolumeMesh) {
     let groups = groups(m);
-    let total: usize = groups.iter().map(|g| g.1).sum();
+    let count = |runs: &[Run]| runs.iter().map(|r| r.len).sum::<usize>();
+    let total: usize = groups.iter().map(|g| count(&g.1)).sum();
     out.text("$Elements\n");
     out.size(groups.len() as u64);
     out.size(total as u64);
     out.size(1.min(total as u64));
     out.size(total as u64);
     out.end_record();
-    for &(g, count) in &groups {
+    for (g, runs) in &groups {
         out.int(g.dim);
         out.int(g.tag as i32);
         out.int(g.ty);
-        out.size(count as u64);
+        out.size(count(runs) as u64);
         out.end_record();
-        for_each_element(m, g, |tag, nodes| {
-            out.size(tag);
-            for &v in nodes {
-                out.size(v as u64 + 1);
-            }
-            out.end_record();
-        });
+        for_each_element(m, *g, runs, |tag, nodes| out.tags_record(tag, nodes));
     }
     out.end_section("$EndElements");
 }
@@ -726,10 +999,11 @@ fn elements41(out: &mut Out, m: &VolumeMesh) {
 pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, VolumeError> {
     check_structure(m)?;
     check_names(m, names)?;
-    check_physical_ids(m)?;
+    let (faces, regions) = (m.face_ids(), m.region_ids());
+    check_physical_ids(&faces, &regions)?;
     let mut out = Out::new(binary, 256 + 64 * m.nodes.len() + 48 * m.cell_count());
     out.mesh_format("2.2");
-    out.physical_names(m, names);
+    out.physical_names(&faces, &regions, names);
 
     out.text("$Nodes\n");
     out.text(&format!("{}\n", m.nodes.len()));
@@ -781,5 +1055,114 @@ pub fn msh22(m: &VolumeMesh, names: &Names, binary: bool) -> Result<Vec<u8>, Vol
         }
     }
     out.end_section("$EndElements");
-    Ok(out.buf)
+    Ok(out.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aneumesh_core::CellBlock;
+
+    fn xorshift(state: &mut u64) -> u64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        *state
+    }
+
+    /// The ASCII text of what `write` writes.
+    fn ascii(write: impl FnOnce(&mut Out)) -> String {
+        let mut out = Out::new(false, 0);
+        write(&mut out);
+        String::from_utf8(out.finish()).unwrap()
+    }
+
+    #[test]
+    fn decimals_equal_itoa() {
+        let check = |v: u64| {
+            let mut chunk = Chunk { bytes: [0; CHUNK], len: 0 };
+            chunk.decimal(v);
+            assert_eq!(&chunk.bytes[..chunk.len], itoa::Buffer::new().format(v).as_bytes(), "{v}");
+        };
+        (0..2_000_000).for_each(check);
+        for p in 0..20 {
+            let ten = 10u64.pow(p);
+            [ten - 1, ten, ten + 1, 2 * ten - 1, 5 * ten, 9 * ten + 9].into_iter().for_each(check);
+        }
+        [99_999_999, 100_000_000, u32::MAX as u64, u32::MAX as u64 + 1, u64::MAX].into_iter().for_each(check);
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..1_000_000 {
+            let x = xorshift(&mut state);
+            check(x % 100_000_000);
+            check(x >> (x % 64));
+        }
+    }
+
+    #[test]
+    fn values_and_records_as_text() {
+        assert_eq!(
+            ascii(|o| [i32::MIN, -1, 0, 7, i32::MAX].into_iter().for_each(|v| o.int(v))),
+            "-2147483648 -1 0 7 2147483647"
+        );
+        assert_eq!(ascii(|o| [0, 10, u64::MAX].into_iter().for_each(|v| o.size(v))), "0 10 18446744073709551615");
+        assert_eq!(ascii(|o| [0.5, -1e-7, 123.456].into_iter().for_each(|v| o.real(v))), "0.5 -1e-7 123.456");
+        assert_eq!(
+            ascii(|o| o.tags_record(99_999_999, &[0, 9, 99_999_999, u32::MAX])),
+            "99999999 1 10 100000000 4294967296\n"
+        );
+        // Records that cross many chunks: the same text as value by value.
+        let long = ascii(|o| {
+            for i in 0..10_000u32 {
+                o.tags_record(u64::from(i) + 1, &[i, i * 7, i * 400_009]);
+            }
+        });
+        let expected: String =
+            (0..10_000u64).map(|i| format!("{} {} {} {}\n", i + 1, i + 1, i * 7 + 1, i * 400_009 + 1)).collect();
+        assert!(long == expected, "the records differ");
+    }
+
+    /// Tets on random nodes in blocks of runs, each run of one to three cells with an id of
+    /// `ids`: nodes shared by cells of several regions, and nodes no cell uses.
+    fn tets_of_regions(ids: &[u32]) -> VolumeMesh {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut coordinate = || (xorshift(&mut state) % 20_001) as f64 * 0.01 - 100.0;
+        let nodes: Vec<DVec3> = (0..400).map(|_| DVec3::new(coordinate(), coordinate(), coordinate())).collect();
+        let mut cells = Vec::new();
+        for block in ids.chunks(7) {
+            let mut conn = Vec::new();
+            let mut region = Vec::new();
+            for (i, &id) in block.iter().enumerate() {
+                for c in 0..(i % 3 + 1) {
+                    let base = (xorshift(&mut state) % 395) as u32;
+                    conn.extend([base, base + 1, base + 2, base + 3 + (c as u32 % 2)]);
+                    region.push(id);
+                }
+            }
+            cells.push(CellBlock { kind: CellKind::Tet4, conn, region });
+        }
+        VolumeMesh { nodes, cells, faces: Vec::new() }
+    }
+
+    #[test]
+    fn cell_regions_equal_a_pass_per_cell() {
+        // 20 regions (three passes of 8), ids out of order, repeated in separate runs.
+        let ids: Vec<u32> = (0..60).map(|i| (i * 7 % 20) as u32 * 3 + 1).collect();
+        let m = tets_of_regions(&ids);
+        let regions = m.region_ids();
+        let cells = cell_regions(&m, &regions);
+        let mut lowest = vec![u32::MAX; m.nodes.len()];
+        let mut boxes = vec![EMPTY_BOX; regions.len()];
+        for b in &m.cells {
+            for (c, &id) in b.conn.chunks_exact(4).zip(&b.region) {
+                let r = regions.binary_search(&id).unwrap();
+                for &v in c {
+                    lowest[v as usize] = lowest[v as usize].min(id);
+                    grow(&mut boxes[r], m.nodes[v as usize]);
+                }
+            }
+        }
+        assert_eq!(cells.lowest, lowest);
+        assert_eq!(cells.boxes, boxes);
+        assert!(lowest.contains(&u32::MAX), "a node no cell uses");
+    }
 }

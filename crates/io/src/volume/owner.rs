@@ -87,8 +87,22 @@ pub(crate) struct Anchored {
     /// The faces anchored at node `v` are `faces[start[v]..start[v + 1]]`, ascending.
     start: Vec<u32>,
     faces: Vec<u32>,
-    /// Whether a node anchors a face: a byte per node, the cheap test of the cell pass.
-    is_anchor: Vec<bool>,
+    /// Per node, the cheap test of the cell pass: [`CORNER`] if it is a corner of a face, plus
+    /// [`ANCHOR`] if it anchors one.
+    mark: Vec<u8>,
+}
+
+/// [`Anchored::mark`] of a face corner. A cell's sum of marks counts its face corners in the
+/// low bits (at most 8) and its anchors from bit 4 up.
+const CORNER: u8 = 1;
+/// [`Anchored::mark`] added for an anchor.
+const ANCHOR: u8 = 16;
+
+/// Whether a cell whose corners' marks sum to `sum` can hold a tagged face: it needs an anchor
+/// and at least three face corners. Most cells of thin layers touch a face at a node or an
+/// edge only, and this rejects them without looking at any face.
+fn may_hold_a_face(sum: u8) -> bool {
+    sum >= ANCHOR && sum % ANCHOR >= 3
 }
 
 impl Anchored {
@@ -121,8 +135,11 @@ impl Anchored {
             faces[*slot as usize] = f as u32;
             *slot += 1;
         }
-        let is_anchor = (0..n).map(|v| start[v] != start[v + 1]).collect();
-        Anchored { corners, face_ids, start, faces, is_anchor }
+        let mut mark: Vec<u8> = (0..n).map(|v| if start[v] != start[v + 1] { ANCHOR } else { 0 }).collect();
+        for &v in corners.iter().flatten().filter(|&&v| v != NONE) {
+            mark[v as usize] |= CORNER;
+        }
+        Anchored { corners, face_ids, start, faces, mark }
     }
 
     fn at(&self, v: u32) -> &[u32] {
@@ -164,8 +181,8 @@ fn block_matches<const NC: usize>(b: &CellBlock, a: &Anchored, cell: &mut u32, v
     let table = cell_faces(b.kind);
     for (c, &region) in b.conn.chunks_exact(b.kind.nodes()).zip(&b.region) {
         let c: &[u32; NC] = c[..NC].try_into().expect("NC corners");
-        // Most cells touch no anchor: one branch per cell, not per corner.
-        if c.iter().fold(false, |hit, &v| hit | a.is_anchor[v as usize]) {
+        // Most cells hold no face: one branch per cell, not per corner.
+        if may_hold_a_face(c.iter().fold(0u8, |sum, &v| sum + a.mark[v as usize])) {
             for &v in c {
                 for &face in a.at(v) {
                     cell_face_matches(c, table, face, a, |side, orient| {
@@ -213,6 +230,9 @@ fn side_match(face: &[u32], cell: &[u32], local: &[usize]) -> Option<Option<bool
     (x == y).then_some(None)
 }
 
+/// Both sides of a tagged face: its owner and the cell on the other side, if any.
+pub(crate) type Sides = (FaceOwner, Option<FaceOwner>);
+
 /// Requires [`check_structure`] to have passed (node indices in range, counts fit `u32`).
 pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeError> {
     Ok(sides_unchecked(m)?.into_iter().map(|(owner, _)| owner).collect())
@@ -225,15 +245,25 @@ pub(crate) fn owners_unchecked(m: &VolumeMesh) -> Result<Vec<FaceOwner>, VolumeE
 ///
 /// The first match in global cell order wins, and within a cell the lowest local face, so the
 /// result depends on nothing but the mesh.
-pub(crate) fn sides_unchecked(m: &VolumeMesh) -> Result<Vec<(FaceOwner, Option<FaceOwner>)>, VolumeError> {
+pub(crate) fn sides_unchecked(m: &VolumeMesh) -> Result<Vec<Sides>, VolumeError> {
+    sides_and_crossing(m).map(|(sides, _)| sides)
+}
+
+/// [`sides_unchecked`], and whether any cell has a local face with a tagged face's corners in
+/// a crossed order (a quad's, never seen in a sound mesh), which the sides leave out.
+pub(crate) fn sides_and_crossing(m: &VolumeMesh) -> Result<(Vec<Sides>, bool), VolumeError> {
     let a = Anchored::new(m);
+    let mut crossed = false;
     let mut same: Vec<Option<FaceOwner>> = vec![None; a.corners.len()];
     let mut opposite: Vec<Option<FaceOwner>> = vec![None; a.corners.len()];
     for_each_match(m, &a, |x| {
         let slot = match x.orient {
             Some(true) => &mut same[x.face as usize],
             Some(false) => &mut opposite[x.face as usize],
-            None => return,
+            None => {
+                crossed = true;
+                return;
+            }
         };
         let new = FaceOwner { cell: x.cell, side: x.side };
         // A later match of the same cell may have a lower side (a degenerate cell only).
@@ -241,7 +271,8 @@ pub(crate) fn sides_unchecked(m: &VolumeMesh) -> Result<Vec<(FaceOwner, Option<F
             *slot = Some(new);
         }
     });
-    same.into_iter()
+    let sides = same
+        .into_iter()
         .enumerate()
         .map(|(face, owner)| {
             let owner = owner.ok_or_else(|| match opposite[face] {
@@ -254,7 +285,8 @@ pub(crate) fn sides_unchecked(m: &VolumeMesh) -> Result<Vec<(FaceOwner, Option<F
             })?;
             Ok((owner, opposite[face]))
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    Ok((sides, crossed))
 }
 
 #[cfg(test)]
