@@ -7,6 +7,7 @@
 //! the sweep's own `ilt_cutoff` mechanism: a thrombus thinner than a tenth of the edge length
 //! is treated as absent, which moves the intima's inner surface in by at most that much (0.045%
 //! of the intima's volume on `ilt.json`) and leaves its first elements at least that thick.
+//! That is the default only: a cut-off the user gives, 0 included, is used as given.
 
 use crate::report::RegionReport;
 use crate::request::Options;
@@ -19,23 +20,26 @@ pub const VOLUME_ILT_CUTOFF_RATIO: f64 = 0.1;
 /// warns (what the default resolution guarantees).
 pub const VOLUME_ERROR_WARN: f64 = 1e-3;
 
-/// The thrombus cut-off a run samples with: the user's, raised to a tenth of the edge length
-/// in volume runs.
+/// The thrombus cut-off a run samples with: the user's as given (a cut-off that is not a
+/// valid length too, for the sweep to refuse by name); without one, a tenth of the edge length
+/// in volume runs and 0 (all thrombus kept) otherwise.
 pub fn ilt_cutoff(o: &Options) -> f64 {
-    // A cut-off or edge length that is not a valid length is passed on as given, for the
-    // sweep to refuse by name.
     let valid = |x: f64| x.is_finite() && x >= 0.0;
-    if o.volume.is_some() && valid(o.ilt_cutoff) && valid(o.edge_length) {
-        o.ilt_cutoff.max(VOLUME_ILT_CUTOFF_RATIO * o.edge_length)
-    } else {
-        o.ilt_cutoff
+    match o.ilt_cutoff {
+        Some(given) => given,
+        None if o.volume.is_some() && valid(o.edge_length) => VOLUME_ILT_CUTOFF_RATIO * o.edge_length,
+        None => 0.0,
     }
 }
 
-/// Samples the model; where the volume run's raised cut-off would pinch the thrombus (a
+/// The cut-off the user asked for: the given one, or 0 (all thrombus kept).
+pub fn user_ilt_cutoff(o: &Options) -> f64 {
+    o.ilt_cutoff.unwrap_or(0.0)
+}
+
+/// Samples the model; where the volume run's default cut-off would pinch the thrombus (a
 /// thickness that dips under it between thicker rings) or leave it out everywhere, samples
-/// again with the user's cut-off and says so: a valid thrombus is never refused or lost to
-/// the policy.
+/// again with none and says so: a valid thrombus is never refused or lost to the policy.
 pub fn sample(
     case: &crate::cases::Case,
     o: &Options,
@@ -43,11 +47,12 @@ pub fn sample(
     tol: &aneumesh_core::Tolerances,
     warnings: &mut Vec<String>,
 ) -> Result<Model, SweepError> {
-    let raised = res.ilt_cutoff > o.ilt_cutoff;
+    let user = user_ilt_cutoff(o);
+    let raised = res.ilt_cutoff > user;
     let model = sweep::build_model(&case.loft, &case.stack, res, tol);
     let failed = match &model {
         Err(SweepError::Pinch { .. }) => true,
-        Ok(m) => lost_ilt(m, o.ilt_cutoff.max(tol.zero_thickness)),
+        Ok(m) => lost_ilt(m, user.max(tol.zero_thickness)),
         Err(_) => false,
     };
     if !(raised && failed) {
@@ -56,9 +61,9 @@ pub fn sample(
     warnings.push(format!(
         "the volume run's thrombus cut-off of {} mm (a tenth of the edge length, against slivers where it thins out) would pinch or remove the thrombus; it was sampled with ilt_cutoff = {} mm instead, so its thinnest elements may be slivers",
         crate::short(res.ilt_cutoff),
-        crate::short(o.ilt_cutoff)
+        crate::short(user)
     ));
-    sweep::build_model(&case.loft, &case.stack, &Resolution { ilt_cutoff: o.ilt_cutoff, ..*res }, tol)
+    sweep::build_model(&case.loft, &case.stack, &Resolution { ilt_cutoff: user, ..*res }, tol)
 }
 
 /// A warning for every region whose surface volume is off the exact loft's by more than

@@ -110,11 +110,13 @@ pub(crate) fn options(a: &mut Vec<String>, o: &Options) {
     }
     push_opt(a, "segments", o.segments);
     push_opt(a, "chord_tol", o.chord_tol);
-    for (k, v) in [("extend_inlet", o.extend_inlet), ("extend_outlet", o.extend_outlet), ("ilt_cutoff", o.ilt_cutoff)] {
+    for (k, v) in [("extend_inlet", o.extend_inlet), ("extend_outlet", o.extend_outlet)] {
         if v != 0.0 {
             push(a, k, v);
         }
     }
+    // Given, 0 included, differs from none in volume runs (see `accuracy::ilt_cutoff`).
+    push_opt(a, "ilt_cutoff", o.ilt_cutoff);
     if o.interp != d.interp {
         push(a, "interp", o.interp.name());
     }

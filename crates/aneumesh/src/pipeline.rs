@@ -204,11 +204,8 @@ fn check_options(o: &Options) -> Result<()> {
             return Err(Error::Input(format!("{field} = {}: must be at most {hi} mm", sweep::model::short(v))));
         }
     }
-    if o.ilt_cutoff.is_finite() && o.ilt_cutoff > hi {
-        return Err(Error::Input(format!(
-            "ilt_cutoff = {}: must be at most {hi} mm",
-            sweep::model::short(o.ilt_cutoff)
-        )));
+    if let Some(c) = o.ilt_cutoff.filter(|c| c.is_finite() && *c > hi) {
+        return Err(Error::Input(format!("ilt_cutoff = {}: must be at most {hi} mm", sweep::model::short(c))));
     }
     Ok(())
 }
@@ -522,11 +519,11 @@ fn ignored_option_warnings(o: &Options, formats: &[Format], report: &Report) -> 
             }
         }
     }
-    if o.ilt_cutoff > 0.0 {
-        if let Some(l) = report.layers.iter().flatten().find(|l| l.region == "ilt" && l.max_thickness <= o.ilt_cutoff) {
+    if let Some(c) = o.ilt_cutoff.filter(|&c| c > 0.0) {
+        if let Some(l) = report.layers.iter().flatten().find(|l| l.region == "ilt" && l.max_thickness <= c) {
             w.push(format!(
                 "ilt_cutoff = {} mm is not below the thrombus's largest thickness ({} mm): the thrombus is left out everywhere and the lumen meets the wall; give a smaller ilt_cutoff to keep it",
-                crate::short(o.ilt_cutoff),
+                crate::short(c),
                 crate::short(l.max_thickness)
             ));
         }

@@ -345,7 +345,9 @@ pub struct Options {
     pub chord_tol: Option<f64>,
     pub extend_inlet: f64,
     pub extend_outlet: f64,
-    pub ilt_cutoff: f64,
+    /// `None`: the default, a tenth of the edge length in volume runs and 0 otherwise; a given
+    /// cut-off, 0 included, is used as given.
+    pub ilt_cutoff: Option<f64>,
     #[serde(with = "serde_named")]
     pub interp: Interp,
     /// Worker threads (`None`: one per core). Files are identical for any count.
@@ -374,7 +376,7 @@ impl Default for Options {
             chord_tol: None,
             extend_inlet: 0.0,
             extend_outlet: 0.0,
-            ilt_cutoff: 0.0,
+            ilt_cutoff: None,
             interp: Interp::Pchip,
             threads: None,
             preview: false,

@@ -944,10 +944,9 @@ fn check_options(o: &Options) -> Result<()> {
             o.extend_inlet, o.extend_outlet
         )));
     }
-    if o.ilt_cutoff != 0.0 {
+    if let Some(c) = o.ilt_cutoff.filter(|&c| c != 0.0) {
         return Err(Error::Input(format!(
-            "ilt_cutoff = {}: solids have no thrombus layer to cut off; shape the thrombus solid instead",
-            o.ilt_cutoff
+            "ilt_cutoff = {c}: solids have no thrombus layer to cut off; shape the thrombus solid instead"
         )));
     }
     if let Some(f) = o.formats.iter().flatten().find(|f| f.is_volume_only()) {

@@ -360,9 +360,9 @@ pub struct Common {
     /// Straight flow extension after the outlet, in lumen diameters (<surface>_outlet_extension).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub extend_outlet: f64,
-    /// Treat thrombus thinner than this [mm] as absent at a ring (trims the thin knife edge where it ends; default 0 keeps all; volume runs raise it to a tenth of the edge length, against slivers).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub ilt_cutoff: f64,
+    /// Treat thrombus thinner than this [mm] as absent at a ring (trims the thin knife edge where it ends). Default: a tenth of the edge length in volume runs (against slivers where the thrombus thins out), 0 (keep all) otherwise; a value given, 0 included, is used as given in every run.
+    #[arg(long, allow_negative_numbers = true)]
+    pub ilt_cutoff: Option<f64>,
     /// Interpolation of sections between stations: shape-preserving C1 (no overshoot) or C2 natural cubic.
     #[arg(long, value_parser = choice::<Interp>(), default_value = "pchip")]
     pub interp: Interp,
@@ -606,7 +606,7 @@ mod tests {
             chord_tol: Some(1e-3),
             extend_inlet: 2.5,
             extend_outlet: -0.0,
-            ilt_cutoff: 0.25,
+            ilt_cutoff: Some(0.25),
             interp: Interp::C2,
             threads: Some(3),
             preview: true,
@@ -641,6 +641,13 @@ mod tests {
             regions: RegionSet::Aneupy,
         };
         round_trip(&Request { model: ModelRequest::Idealized(every), options: unusual_options() });
+        // A cut-off of 0 given is not the default (a volume run would raise the default).
+        let zero = Options { ilt_cutoff: Some(0.0), volume: Some(Element::Tet4), ..Options::default() };
+        round_trip(&Request { model: ModelRequest::Idealized(Default::default()), options: zero.clone() });
+        assert!(Request { model: ModelRequest::Idealized(Default::default()), options: zero }
+            .to_argv()
+            .windows(2)
+            .any(|w| w == ["--ilt-cutoff", "0"]));
     }
 
     #[test]
