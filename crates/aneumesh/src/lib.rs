@@ -49,6 +49,7 @@ mod request;
 mod sections;
 pub mod simvascular;
 mod solids;
+mod wall_layers;
 
 /// Tagged meshes, as the surfaces and the volume mesh hold them.
 pub use aneumesh_core::{TriMesh, VolumeMesh};

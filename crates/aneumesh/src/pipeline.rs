@@ -405,6 +405,10 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
         Some(v) => Some(tetmesh::mesh_volume(&case.loft, &model, v)?),
         None => None,
     };
+    let wall_layers = volume_opts.as_ref().map(|v| crate::wall_layers::wall_layers(&model, v.wall_layers, case.names));
+    if let Some((_, lowered)) = &wall_layers {
+        warnings.extend(lowered.iter().cloned());
+    }
     let t_volume = t0.elapsed();
 
     let mut out = OutputSet::new();
@@ -458,6 +462,9 @@ fn layered(case: &Case, o: &Options, tol: &Tolerances, t0: Instant, t_loft: Dura
     report.warnings.extend(warnings);
     if let (Some((w, keep)), Some(Some(vr))) = (&written, report.volume_mesh.as_mut()) {
         vr.written = Some(report::written_volume(w, keep, case.names));
+    }
+    if let (Some((counts, _)), Some(Some(vr))) = (wall_layers, report.volume_mesh.as_mut()) {
+        vr.wall_layers = counts;
     }
     for (r, c) in report.regions.iter_mut().zip(&cad) {
         r.cad_kind = Some(c.kind.to_string());

@@ -229,10 +229,28 @@ pub struct VolumeMeshReport {
     pub total_volume: f64,
     pub thresholds: Thresholds,
     pub regions: Vec<VolumeRegionReport>,
+    /// Elements through each wall layer from the inside out, asked and used (fewer in a layer
+    /// too thin for them against its edges; absent from reports of older versions).
+    #[serde(default)]
+    pub wall_layers: Vec<WallLayerReport>,
     pub files: Vec<String>,
     /// With `volume_regions`: the part the volume files hold (absent without it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub written: Option<WrittenVolumeReport>,
+}
+
+/// A wall layer's elements through its thickness: `wall_layers` (`elements_asked`), and the
+/// count used (`elements`), fewer where the layer's smallest thickness (`min_thickness`, null
+/// for a layer absent everywhere) is less than that many elements of 0.4 times the longest
+/// edge on its boundaries (`longest_edge`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct WallLayerReport {
+    pub name: String,
+    pub elements_asked: usize,
+    pub elements: usize,
+    pub min_thickness: Option<f64>,
+    pub longest_edge: f64,
 }
 
 /// The regions written with `volume_regions`, and the counts of the written mesh.
@@ -582,6 +600,7 @@ fn volume_section(case: &Case, v: &VolumeMesh, files: &[String]) -> crate::Resul
             min_scaled_jacobian: t.min_scaled_jacobian,
         },
         regions,
+        wall_layers: Vec::new(),
         files: files.to_vec(),
         written: None,
     })

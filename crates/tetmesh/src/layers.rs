@@ -10,6 +10,7 @@
 //! it (never fewer than one). The count is one per layer, so every row still runs all the
 //! way round and along (hexahedra need that).
 
+use aneumesh_core::Region;
 use sweep::Model;
 
 /// The least ratio of a sublayer's thickness to the longest grid edge along its layer. At
@@ -21,7 +22,11 @@ pub const MIN_SUBLAYER_RATIO: f64 = 0.4;
 /// `wall_layers`, fewer where its smallest thickness is less than `wall_layers` times
 /// [`MIN_SUBLAYER_RATIO`] times its longest edge, at least one.
 pub fn wall_sublayers(model: &Model, b: usize, wall_layers: usize) -> usize {
-    let (t, l) = (min_thickness(model, b), longest_edge(model, b));
+    sublayers(min_thickness(model, b), longest_edge(model, b), wall_layers)
+}
+
+/// [`wall_sublayers`] of a layer of smallest thickness `t` and longest edge `l`.
+fn sublayers(t: f64, l: f64, wall_layers: usize) -> usize {
     if !(t.is_finite() && l > 0.0) {
         return wall_layers;
     }
@@ -32,6 +37,40 @@ pub fn wall_sublayers(model: &Model, b: usize, wall_layers: usize) -> usize {
     } else {
         (fit as usize).max(1)
     }
+}
+
+/// A wall layer's element count through its thickness, and what decided it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallLayerCount {
+    /// The layer.
+    pub region: Region,
+    /// `wall_layers`, the most it may get.
+    pub asked: usize,
+    /// What [`wall_sublayers`] gives it, which the mesh has.
+    pub used: usize,
+    /// Its smallest thickness where present, in mm; infinite where it is absent everywhere.
+    pub min_thickness: f64,
+    /// The longest grid edge on its boundaries, in mm.
+    pub longest_edge: f64,
+}
+
+/// [`WallLayerCount`] of every wall layer of `model` (every layer but the lumen and the
+/// thrombus), from the inside out, as [`crate::mesh_volume`] counts them.
+pub fn wall_layer_counts(model: &Model, wall_layers: usize) -> Vec<WallLayerCount> {
+    let regions = model.stack().regions();
+    (1..regions.len())
+        .filter(|&b| regions[b] != Region::Ilt)
+        .map(|b| {
+            let (t, l) = (min_thickness(model, b), longest_edge(model, b));
+            WallLayerCount {
+                region: regions[b],
+                asked: wall_layers,
+                used: sublayers(t, l, wall_layers),
+                min_thickness: t,
+                longest_edge: l,
+            }
+        })
+        .collect()
 }
 
 /// The smallest thickness of the layer inside boundary `b` where it is present (not merged
