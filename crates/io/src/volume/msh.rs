@@ -59,6 +59,8 @@ fn face_type(kind: FaceKind) -> i32 {
 struct Out {
     buf: Vec<u8>,
     chunk: Chunk,
+    /// The text of node tag `v + 1` at `v` (see [`Out::node_tags`]), empty if not made.
+    node_text: Vec<u64>,
     binary: bool,
     /// Whether the next ASCII value starts a line (and so needs no separating space).
     at_line_start: bool,
@@ -104,13 +106,18 @@ impl Chunk {
         match u32::try_from(v) {
             // Every node and element tag of a mesh of up to 100 million of them: the eight
             // digits stored at once, the leading zeros then dropped.
-            Ok(short) if short < 100_000_000 => {
-                let len = (short | 1).ilog10() as usize + 1;
-                self.le_bytes((eight_digits(short) >> (8 * (8 - len))).to_le_bytes());
-                self.len -= 8 - len;
-            }
+            Ok(short) if short < 100_000_000 => self.word(digits_word(short)),
             _ => self.long_decimal(v),
         }
+    }
+
+    /// The digits of a [`digits_word`]: its bytes up to the last nonzero one (a digit's
+    /// highest bit is bit 5 of its byte, so the bits used round up to the bytes used).
+    #[inline(always)]
+    fn word(&mut self, word: u64) {
+        let len = (64 - word.leading_zeros() as usize).div_ceil(8);
+        self.le_bytes(word.to_le_bytes());
+        self.len -= 8 - len;
     }
 
     #[cold]
@@ -118,6 +125,14 @@ impl Chunk {
     fn long_decimal(&mut self, v: u64) {
         push_int(self, v);
     }
+}
+
+/// The decimal digits of `v < 10^8` as the ASCII bytes of a little-endian `u64`, first digit
+/// in the lowest byte, the bytes above the last digit zero.
+#[inline(always)]
+fn digits_word(v: u32) -> u64 {
+    let len = (v | 1).ilog10() as usize + 1;
+    eight_digits(v) >> (8 * (8 - len))
 }
 
 /// The eight decimal digits of `v < 10^8`, leading zeros included, as the ASCII bytes of a
@@ -138,7 +153,16 @@ fn eight_digits(v: u32) -> u64 {
 impl Out {
     fn new(binary: bool, capacity: usize) -> Out {
         let chunk = Chunk { bytes: [0; CHUNK], len: 0 };
-        Out { buf: Vec::with_capacity(capacity), chunk, binary, at_line_start: true }
+        Out { buf: Vec::with_capacity(capacity), chunk, node_text: Vec::new(), binary, at_line_start: true }
+    }
+
+    /// In ASCII, makes the text of the node tags `1..=n` once (when they have at most eight
+    /// digits): the element records print each node tag several times, and reading a word is
+    /// cheaper than making its digits again.
+    fn node_tags(&mut self, n: usize) {
+        if !self.binary && n < 100_000_000 {
+            self.node_text = (1..=n as u32).map(digits_word).collect();
+        }
     }
 
     /// Appends the chunk to the file.
@@ -232,9 +256,13 @@ impl Out {
             chunk.byte(b' ');
         }
         chunk.decimal(first);
+        let (chunk, text) = (&mut self.chunk, &self.node_text);
         for &v in nodes {
             chunk.byte(b' ');
-            chunk.decimal(u64::from(v) + 1);
+            match text.get(v as usize) {
+                Some(&word) => chunk.word(word),
+                None => chunk.decimal(u64::from(v) + 1),
+            }
         }
         chunk.byte(b'\n');
     }
@@ -441,6 +469,7 @@ fn msh41_of(m: &VolumeMesh, names: &Names, binary: bool, sides: Option<&FaceSide
     let t = topology(m, faces, regions, sides.filter(|s| !s.1).map(|s| &s.0[..]));
     entities41(&mut out, m, &t);
     nodes41(&mut out, m, &t);
+    out.node_tags(m.nodes.len());
     elements41(&mut out, m);
     Ok(out.finish())
 }
@@ -1119,6 +1148,21 @@ mod tests {
         let expected: String =
             (0..10_000u64).map(|i| format!("{} {} {} {}\n", i + 1, i + 1, i * 7 + 1, i * 400_009 + 1)).collect();
         assert!(long == expected, "the records differ");
+        // The same with the node tags' text made once.
+        let with_text = ascii(|o| {
+            o.node_tags(5_000);
+            for i in 0..10_000u32 {
+                o.tags_record(u64::from(i) + 1, &[i, i * 7, i * 400_009]);
+            }
+        });
+        assert!(with_text == expected, "the records differ with the node tags' text");
+        assert_eq!(
+            ascii(|o| {
+                o.node_tags(12);
+                o.tags_record(1, &[0, 8, 9, 11, 12, u32::MAX])
+            }),
+            "1 1 9 10 12 13 4294967296\n"
+        );
     }
 
     /// Tets on random nodes in blocks of runs, each run of one to three cells with an id of
