@@ -539,20 +539,19 @@ fn sorted_edges(m: &VolumeMesh) -> Vec<FaceEdge> {
             }
         }
     };
-    // check_structure bounds the faces' corners by u32, so the offsets fit too.
-    let mut start = vec![0u32; m.nodes.len() + 1];
+    let mut start = vec![0usize; m.nodes.len() + 1];
     each_edge(&mut |e| start[e.0 as usize + 1] += 1);
     for v in 0..m.nodes.len() {
         start[v + 1] += start[v];
     }
-    let mut sorted = vec![(0, 0, 0, 0); start[m.nodes.len()] as usize];
+    let mut sorted = vec![(0, 0, 0, 0); start[m.nodes.len()]];
     let mut fill = start.clone();
     each_edge(&mut |e| {
-        sorted[fill[e.0 as usize] as usize] = e;
+        sorted[fill[e.0 as usize]] = e;
         fill[e.0 as usize] += 1;
     });
     for w in start.windows(2).filter(|w| w[1] - w[0] > 1) {
-        sorted[w[0] as usize..w[1] as usize].sort_unstable();
+        sorted[w[0]..w[1]].sort_unstable();
     }
     sorted
 }
