@@ -214,11 +214,8 @@ fn check_options(o: &Options) -> Result<()> {
             return Err(Error::Input(format!("{field} = {}: must be at most {hi} mm", sweep::model::short(v))));
         }
     }
-    if o.ilt_cutoff.is_finite() && o.ilt_cutoff > hi {
-        return Err(Error::Input(format!(
-            "ilt_cutoff = {}: must be at most {hi} mm",
-            sweep::model::short(o.ilt_cutoff)
-        )));
+    if let Some(c) = o.ilt_cutoff.filter(|c| c.is_finite() && *c > hi) {
+        return Err(Error::Input(format!("ilt_cutoff = {}: must be at most {hi} mm", sweep::model::short(c))));
     }
     Ok(())
 }
@@ -426,6 +423,10 @@ fn layered(
         Some(v) => Some(tetmesh::mesh_volume(&case.loft, &model, v)?),
         None => None,
     };
+    let wall_layers = volume_opts.as_ref().map(|v| crate::wall_layers::wall_layers(&model, v.wall_layers, case.names));
+    if let Some((_, lowered)) = &wall_layers {
+        warnings.extend(lowered.iter().cloned());
+    }
     let t_volume = t0.elapsed();
 
     let mut out = OutputSet::new();
@@ -479,6 +480,9 @@ fn layered(
     }
     if let (Some((w, keep)), Some(Some(vr))) = (&written, report.volume_mesh.as_mut()) {
         vr.written = Some(report::written_volume(w, keep, case.names));
+    }
+    if let (Some((counts, _)), Some(Some(vr))) = (wall_layers, report.volume_mesh.as_mut()) {
+        vr.wall_layers = counts;
     }
     for (r, c) in report.regions.iter_mut().zip(&cad) {
         r.cad_kind = Some(c.kind.to_string());
@@ -557,11 +561,11 @@ fn ignored_option_warnings(o: &Options, formats: &[Format], report: &Report) -> 
             }
         }
     }
-    if o.ilt_cutoff > 0.0 {
-        if let Some(l) = report.layers.iter().flatten().find(|l| l.region == "ilt" && l.max_thickness <= o.ilt_cutoff) {
+    if let Some(c) = o.ilt_cutoff.filter(|&c| c > 0.0) {
+        if let Some(l) = report.layers.iter().flatten().find(|l| l.region == "ilt" && l.max_thickness <= c) {
             w.push(format!(
                 "ilt_cutoff = {} mm is not below the thrombus's largest thickness ({} mm): the thrombus is left out everywhere and the lumen meets the wall; give a smaller ilt_cutoff to keep it",
-                crate::short(o.ilt_cutoff),
+                crate::short(c),
                 crate::short(l.max_thickness)
             ));
         }
