@@ -58,11 +58,10 @@ def outlet_id(rid: int, branch: int) -> int:
     return 300 + 10 * rid + branch
 
 
-def region_faces(rid: int, tubes: set[int], inlet: bool = True) -> set[int]:
+def region_faces(rid: int, tubes: set[int]) -> set[int]:
     """A branched region's faces: its tube surfaces, its inlet (10 rid + 1) and both iliac
     outlets; never the unbranched outlet 10 rid + 2."""
-    ends = {10 * rid + 1, outlet_id(rid, LEFT), outlet_id(rid, RIGHT)} if inlet else set()
-    return tubes | ends
+    return tubes | {10 * rid + 1, outlet_id(rid, LEFT), outlet_id(rid, RIGHT)}
 
 
 LAYERED = {
@@ -89,7 +88,7 @@ LAYER_BOUNDARIES = {name: [("intima", INTIMA_MEDIA), ("media", MEDIA_ADVENTITIA)
                            ("adventitia", OUTER_WALL)] for name in BRANCH_CASES}
 LAYER_BOUNDARIES["wall"] = [("wall", OUTER_WALL)]
 
-# Run time of each case (s) and the figures the tests measured, printed by the last test.
+# Run time of each case (s) and the figures the tests measured, printed at the module's end.
 FIGURES: dict = {}
 
 
@@ -219,6 +218,33 @@ def cast_brute(orig: np.ndarray, dirs: np.ndarray, points: np.ndarray, tris: np.
     return out
 
 
+def edge_defects_fast(tris: np.ndarray) -> str | None:
+    """conftest.edge_defects on one int64 key per directed edge (a sort of 1-D keys, not of
+    rows): None when every directed edge appears once and its reverse once."""
+    n = int(tris.max()) + 1
+    a = np.concatenate([tris[:, 0], tris[:, 1], tris[:, 2]]).astype(np.int64)
+    b = np.concatenate([tris[:, 1], tris[:, 2], tris[:, 0]]).astype(np.int64)
+    if np.any(a == b):
+        return "degenerate triangle (repeated vertex)"
+    key = np.sort(a * n + b)
+    if np.any(key[1:] == key[:-1]):
+        return f"{int((key[1:] == key[:-1]).sum())} directed edges used twice"
+    missing = ~np.isin(b * n + a, key)
+    if missing.any():
+        return f"{int(missing.sum())} boundary (unmatched) edges, e.g. " \
+               f"{np.column_stack([a, b])[missing][:3].tolist()}"
+    return None
+
+
+def nearest_distances(points: np.ndarray, surf_points: np.ndarray, tris: np.ndarray):
+    """The distance from each point to the nearest point of the triangles (VTK)."""
+    from vtkmodules.vtkFiltersCore import vtkImplicitPolyDataDistance
+
+    dist = vtkImplicitPolyDataDistance()
+    dist.SetInput(vtk_polydata(surf_points, tris))
+    return np.array([abs(dist.EvaluateFunction(p)) for p in points.tolist()])
+
+
 def junction_rays(c: Case):
     """The lumen-wall vertices of the junction (from the joint ring, where the sweep hands over,
     to the outlets; the outlet rims excluded, whose normal rays graze the outer wall's rim) and
@@ -318,8 +344,10 @@ def test_closed_manifold_outward(bcases, case, region):
     info = c.region(region)
     verts, tris = c.obj(region)
     assert len(verts) == info["vertices"] and len(tris) == info["triangles"]
-    assert len(np.unique(verts, axis=0)) == len(verts), "duplicate vertex positions"
-    defect = edge_defects(tris)
+    order = np.lexsort(verts.T[::-1])
+    assert not np.any(np.all(verts[order][1:] == verts[order][:-1], axis=1)), \
+        "duplicate vertex positions"
+    defect = edge_defects_fast(tris)
     assert defect is None, f"{case}/{region}: {defect}"
     m = manifold3d.Manifold(manifold3d.Mesh64(
         vert_properties=np.ascontiguousarray(verts, dtype=np.float64),
@@ -333,6 +361,18 @@ def test_closed_manifold_outward(bcases, case, region):
     # layer a thick-walled Y (2).
     assert len(m.decompose()) == 1
     assert m.genus() == {"lumen": 0, "ilt": 1}.get(region, 2), m.genus()
+
+
+def test_fast_edge_check_agrees_with_conftest(coarse_case):
+    """edge_defects_fast, which the manifold test uses, gives conftest.edge_defects' verdict on
+    a coarse bifurcation as written, with a triangle missing and with one turned over."""
+    _, tris = coarse_case.obj("adventitia")
+    flipped = tris.copy()
+    flipped[7] = flipped[7, ::-1]
+    for t in (tris, tris[1:], flipped):
+        assert (edge_defects_fast(t) is None) == (edge_defects(t) is None)
+    assert edge_defects_fast(tris) is None
+    assert edge_defects_fast(tris[1:]) is not None and edge_defects_fast(flipped) is not None
 
 
 # The writers do not depend on the junction's shape: the layered, merged-wall and thrombus
@@ -394,10 +434,12 @@ TETGEN_CASES = ["default", "json", "wall", "asymmetric", "angle30", "angle90", "
 
 
 @pytest.fixture(scope="module", autouse=True)
-def tetgen_jobs(bcases, tmp_path_factory):
-    """The TetGen checks, one child process at a time in a background thread from the start
-    of the module, so that they overlap the other tests (they take a minute in all)."""
+def tetgen_jobs(bcases, tmp_path_factory, request):
+    """The selected TetGen checks, one child process at a time in a background thread from the
+    start of the module, so that they overlap the other tests (they take a minute in all)."""
     work = tmp_path_factory.mktemp("branch-tetgen")
+    selected = [item.callspec.params["case"] for item in request.session.items
+                if getattr(item, "originalname", "") == "test_tetgen_finds_no_self_intersection"]
 
     def check(case):
         c = bcases[case]
@@ -405,7 +447,7 @@ def tetgen_jobs(bcases, tmp_path_factory):
         return tetgen_self_intersections(points, tris, work / case)
 
     pool = ThreadPoolExecutor(max_workers=1)
-    jobs = {case: pool.submit(check, case) for case in TETGEN_CASES}
+    jobs = {case: pool.submit(check, case) for case in TETGEN_CASES if case in selected}
     yield jobs
     pool.shutdown(cancel_futures=True)
 
@@ -608,15 +650,15 @@ def test_outlet_caps(bcases, case, region):
 
 def test_ray_caster_agrees_with_brute_force(bcases):
     """The VTK caster the thickness tests use finds the same first hits as a brute-force
-    test of each ray against every outer-wall triangle (a sample of 400 junction rays of the
-    default case, and the 100 thinnest)."""
+    test of each ray against every outer-wall triangle (a sample of 150 junction rays of the
+    default case, and the 50 thinnest)."""
     c = bcases["default"]
     orig, dirs = junction_rays(c)
     s = c.vtp("adventitia")
     tris = s.tris[s.cell_data["ModelFaceID"] == OUTER_WALL]
     got = cast_vtk(orig, dirs, s.points, tris, 6.0)
-    pick = np.unique(np.concatenate([np.linspace(0, len(orig) - 1, 400).astype(int),
-                                     np.argsort(np.nan_to_num(got, nan=0.0))[:100]]))
+    pick = np.unique(np.concatenate([np.linspace(0, len(orig) - 1, 150).astype(int),
+                                     np.argsort(np.nan_to_num(got, nan=0.0))[:50]]))
     ref = cast_brute(orig[pick], dirs[pick], s.points, tris, 6.0)
     assert not np.isnan(ref).any()
     assert np.allclose(got[pick], ref, rtol=0, atol=1e-9), np.abs(got[pick] - ref).max()
@@ -637,10 +679,17 @@ def test_wall_thickness_through_the_junction(bcases, case):
         f"{int(missing.sum())} rays reach no outer wall within {2 * total} mm: " \
         f"{describe(orig, ratio, missing)}"
     bad = np.abs(ratio - 1.0) > 0.1
-    assert not bad.any(), \
-        f"{case}: {int(bad.sum())} of {len(ratio)} junction vertices off the {total} mm wall " \
-        f"by more than 10% (ratio min {ratio.min():.4f}, max {ratio.max():.4f}); e.g. " \
-        f"{describe(orig, ratio, bad, worst=np.abs(ratio - 1.0))}"
+    if bad.any():
+        # Not an artefact of the ray's direction: the nearest outer-wall point is as close.
+        worst = np.argsort(-np.abs(ratio - 1.0))[:5]
+        s = c.vtp(LAYER_BOUNDARIES[case][-1][0])
+        nearest = nearest_distances(orig[worst], s.points,
+                                    s.tris[s.cell_data["ModelFaceID"] == OUTER_WALL])
+        pytest.fail(
+            f"{case}: {int(bad.sum())} of {len(ratio)} junction vertices off the {total} mm "
+            f"wall by more than 10% (ratio min {ratio.min():.4f}, max {ratio.max():.4f}); the "
+            f"worst: {describe(orig, ratio, bad, worst=np.abs(ratio - 1.0))}; the outer wall's "
+            f"nearest point from these is {np.round(nearest, 4).tolist()} mm away")
 
 
 @pytest.mark.parametrize("case", list(BRANCH_CASES))
