@@ -41,7 +41,9 @@ BRANCH_CASES = {
     "wall": ["--regions", "wall"],
     "asymmetric": ["--iliac-radius-left", "3", "--iliac-radius-right", "4",
                    "--iliac-angle-left", "20", "--iliac-angle-right", "35"],
-    "angle30": ["--iliac-angle", "30"],
+    # 30 degrees between the iliacs with AneuPy's 1.5 mm wall: the default 3 mm wall does not fit
+    # the crotch at this angle and is refused (test_too_narrow_a_crotch_for_the_wall).
+    "angle30": ["--iliac-angle", "30", "--config", DATA / "idealized" / "aneupy_params.json"],
     "angle90": ["--iliac-angle", "90"],
     "ilt": ["--wall-thickness-ilt", "3"],
     "elliptic": ["--sac-ellipticity", "0.6"],
@@ -707,6 +709,12 @@ def test_layers_never_cross(bcases, case):
         for k in range(len(want))]
     for k, t in enumerate(layers):
         assert t.min() > 0, f"{case}: layer {k} crossed: {describe(orig, t, t <= 0)}"
+        # Each layer along the lumen's normal: the whole wall is within the 10% asked, but near
+        # the carina the flow lines curve away from the lumen's straight normal, so a single
+        # layer measured along that straight line thins more (the outermost to 0.774 of its
+        # thickness, default case). This guards today's figure; it is not yet the 10% per layer
+        # the issue asks.
+        assert t.min() >= 0.75 * want[k], f"{case}: layer {k} at {t.min() / want[k]:.3f} of its thickness"
 
 
 # --------------------------------------------------------------------------------------------
@@ -714,12 +722,13 @@ def test_layers_never_cross(bcases, case):
 
 
 # The largest angle between neighbouring lumen-wall triangles, as measured on each case at the
-# default resolution (rounded up to 0.1 degree): 14.85 default, 12.96 json, 14.85 wall, 11.84
-# asymmetric, 8.66 angle90, 14.85 ilt, 13.90 elliptic, all at the carina's apex. At 30 degrees
-# between the iliacs it is 43.53: a crease along the carina (x ~ 0, z ~ 124.6), where the
-# rolling ball of the crotch radius no longer fits between the daughters.
-MAX_NORMAL_ANGLE_DEG = {"default": 14.9, "json": 13.0, "wall": 14.9, "asymmetric": 11.9,
-                        "angle30": 43.6, "angle90": 8.7, "ilt": 14.9, "elliptic": 14.0}
+# default resolution (rounded up to 0.1 degree): 9.58 default, 10.44 json, 9.58 wall, 8.66
+# asymmetric, 12.85 angle30 (1.5 mm wall), 8.66 angle90 (the sac's slope, not the junction),
+# 9.58 ilt, 10.33 elliptic; the junction's worst are beside the triple points and at the
+# carina's apex. (Before the arcs were spaced by turning the carina's apex reached 14.9, and
+# 43.5 at 30 degrees.)
+MAX_NORMAL_ANGLE_DEG = {"default": 9.6, "json": 10.5, "wall": 9.6, "asymmetric": 8.7,
+                        "angle30": 12.9, "angle90": 8.7, "ilt": 9.6, "elliptic": 10.4}
 
 
 @pytest.mark.parametrize("case", list(BRANCH_CASES))
@@ -757,6 +766,17 @@ def test_refusals(tmp_path, args, field):
     assert field in proc.stderr, proc.stderr
     assert "panicked" not in proc.stderr
     assert not out.exists() or not any(out.iterdir()), sorted(p.name for p in out.iterdir())
+
+
+def test_too_narrow_a_crotch_for_the_wall(tmp_path):
+    """A geometry that cannot be built (the default 3 mm wall in a 30 degree crotch) is exit 1,
+    naming where the wall would fold and what to change, with nothing written."""
+    out = tmp_path / "out"
+    proc = run(BASE + ["--iliac-angle", "30", "--out", out])
+    assert proc.returncode == 1, (proc.returncode, proc.stderr)
+    assert "turns over near" in proc.stderr and "crotch radius" in proc.stderr, proc.stderr
+    assert "panicked" not in proc.stderr
+    assert not out.exists() or not any(out.iterdir())
 
 
 # --------------------------------------------------------------------------------------------
