@@ -75,6 +75,20 @@ def run_ok(args, out: Path) -> "Case":
     return Case(Path(out), list(map(str, args)), proc)
 
 
+def snapshot(case: "Case") -> dict:
+    """Every file of a run by name: its bytes, and report.json as data without its timings
+    (the only part that changes between runs), for comparing runs."""
+    files = {}
+    for p in sorted(case.out.iterdir()):
+        if p.name == "report.json":
+            rep = json.loads(p.read_text())
+            rep.pop("timings_ms", None)
+            files[p.name] = rep
+        else:
+            files[p.name] = p.read_bytes()
+    return files
+
+
 # --------------------------------------------------------------------------------------------
 # Readers
 

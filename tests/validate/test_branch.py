@@ -30,7 +30,7 @@ import pytetwild
 
 from conftest import (DATA, FORMATS, ILT_INTIMA, INTIMA_MEDIA, LUMEN_WALL, MEDIA_ADVENTITIA,
                       OUTER_WALL, Case, canonical_triangles, edge_defects,
-                      merge_by_position, rel, run, run_ok, signed_volume, surface_area,
+                      merge_by_position, rel, run, run_ok, signed_volume, snapshot, surface_area,
                       tetgen_self_intersections)
 
 BASE = ["idealized", "--iliacs"]
@@ -781,18 +781,6 @@ def test_too_narrow_a_crotch_for_the_wall(tmp_path):
 
 # --------------------------------------------------------------------------------------------
 # 8. Determinism
-
-
-def snapshot(case: Case) -> dict:
-    files = {}
-    for p in sorted(case.out.iterdir()):
-        if p.name == "report.json":
-            rep = json.loads(p.read_text())
-            rep.pop("timings_ms", None)
-            files[p.name] = rep
-        else:
-            files[p.name] = p.read_bytes()
-    return files
 
 
 @pytest.mark.parametrize("case,counts", [

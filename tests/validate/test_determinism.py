@@ -1,23 +1,9 @@
 """(g) The same input gives byte-identical files whatever the thread count (report.json equal
 once its timings are removed)."""
 
-import json
-
 import pytest
 
-from conftest import run_ok
-
-
-def snapshot(case):
-    files = {}
-    for p in sorted(case.out.iterdir()):
-        if p.name == "report.json":
-            rep = json.loads(p.read_text())
-            rep.pop("timings_ms", None)
-            files[p.name] = rep
-        else:
-            files[p.name] = p.read_bytes()
-    return files
+from conftest import run_ok, snapshot
 
 
 @pytest.mark.parametrize("args", [
