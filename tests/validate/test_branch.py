@@ -757,6 +757,8 @@ def test_lumen_wall_smoothness(bcases, case):
     pytest.param(BASE + ["--volume", "tet4"], "volume", id="volume"),
     pytest.param(BASE + ["--formats", "step"], "formats", id="step"),
     pytest.param(["idealized", "--iliac-angle", "60"], "iliac_angle", id="angle-no-iliacs"),
+    # Estimated before any work: a junction of millions of vertices would run for minutes.
+    pytest.param(BASE + ["--edge-length", "0.2"], "edge_length", id="junction-too-fine"),
 ])
 def test_refusals(tmp_path, args, field):
     """Exit 2, a message naming the field, and nothing written."""

@@ -32,6 +32,47 @@ pub(crate) fn check_options(o: &Options, formats: &[Format]) -> Result<()> {
     Ok(())
 }
 
+/// The junction block's vertices, estimated before the aorta is sampled, for the memory
+/// budget: the grid's segments around on every boundary, on rings as `branch::attach` spaces
+/// them: the rays around the narrower iliac through the blends (about 8 aorta radii of them
+/// over the three tubes, measured 6 to 7), up to three times that along the two straight
+/// iliacs, never more than the edge length.
+pub(crate) fn vertices_estimate(
+    iliacs: &IliacsRequest,
+    case: &crate::cases::Case,
+    grid: &sweep::model::GridSize,
+    o: &Options,
+) -> f64 {
+    let neck = case.loft.stations()[0].boundaries[case.stack.boundaries()[0]].size();
+    let il = iliacs.resolve(neck);
+    let n = grid.segments as f64;
+    let r_min = il.radius[0].min(il.radius[1]).max(f64::MIN_POSITIVE);
+    let around = std::f64::consts::TAU * r_min / n;
+    let (blend, straight) = (o.edge_length.min(around), o.edge_length.min(3.0 * around));
+    let length = il.length[0].max(il.length[1]);
+    let rings = 8.0 * neck / blend + 2.0 * length / straight;
+    rings * n * grid.boundaries as f64
+}
+
+/// The most junction vertices a branched run takes: the implicit lumen is evaluated some
+/// thousand times per vertex, so a junction much finer than this would run for minutes
+/// (2 million at about an edge length of 0.3 mm with the default iliacs).
+pub const MAX_JUNCTION_VERTICES: f64 = 2e6;
+
+/// Refuses a junction estimated above [`MAX_JUNCTION_VERTICES`] (exit 2), naming the edge
+/// length.
+pub(crate) fn check_size(estimate: f64, o: &Options) -> Result<()> {
+    if estimate > MAX_JUNCTION_VERTICES {
+        return Err(Error::Input(format!(
+            "edge_length = {} with iliacs: the junction and the iliacs would have about {} vertices, more than the {} a branched model takes for now; give a larger edge_length or shorter iliacs",
+            crate::short(o.edge_length),
+            sweep::model::count(estimate.round()),
+            sweep::model::count(MAX_JUNCTION_VERTICES)
+        )));
+    }
+    Ok(())
+}
+
 /// The bifurcation on the sampled aorta, and its region surfaces (in the model's region order,
 /// `GlobalNodeID`s from the branched pool).
 pub(crate) fn surfaces(

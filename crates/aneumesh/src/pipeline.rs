@@ -221,14 +221,23 @@ fn check_options(o: &Options) -> Result<()> {
 }
 
 /// Refuses a run whose memory estimate exceeds the budget (`budget`), before the model is
-/// sampled: the sweep's grid (rings x segments x boundaries, `sweep::model::grid_estimate`)
+/// sampled: the sweep's grid (rings x segments x boundaries, `sweep::model::grid_estimate`,
+/// plus a bifurcation's junction block, `branched::vertices_estimate`)
 /// and, for a volume run, the mesher's cell count (`tetmesh::estimate_size`: layers,
 /// sublayers, boundary-layer rows, element kind), at the bytes per vertex and per cell measured
 /// in `budget`. The message names the option that asks for most of it.
-fn check_memory(case: &Case, o: &Options, res: &Resolution, volume: Option<&tetmesh::VolumeOptions>) -> Result<()> {
+fn check_memory(
+    case: &Case,
+    iliacs: Option<&crate::request::IliacsRequest>,
+    o: &Options,
+    res: &Resolution,
+    volume: Option<&tetmesh::VolumeOptions>,
+) -> Result<()> {
     use sweep::model::count;
     let grid = sweep::model::grid_estimate(&case.loft, &case.stack, res)?;
-    let vertices = grid.vertices();
+    let junction = iliacs.map_or(0.0, |il| crate::branched::vertices_estimate(il, case, &grid, o));
+    crate::branched::check_size(junction, o)?;
+    let vertices = grid.vertices() + junction;
     let surface = vertices * budget::SURFACE_BYTES_PER_VERTEX;
     let (field, value, fix) = if o.segments.is_some() {
         ("segments", grid.segments.to_string(), "give fewer segments")
@@ -282,7 +291,7 @@ fn check_memory(case: &Case, o: &Options, res: &Resolution, volume: Option<&tetm
 /// before the pipeline gets it (the descriptor solve's first loft).
 pub(crate) fn check_case_memory(case: &Case, o: &Options) -> Result<()> {
     let volume = o.volume.map(|kind| volume_options(o, kind)).transpose()?;
-    check_memory(case, o, &resolution(o), volume.as_ref())
+    check_memory(case, None, o, &resolution(o), volume.as_ref())
 }
 
 /// The elements through the thrombus the mesher will use, estimated from the stations before
@@ -402,7 +411,7 @@ fn layered(
 ) -> Result<Build> {
     let res = resolution(o);
     let mut volume_opts = o.volume.map(|kind| volume_options(o, kind)).transpose()?;
-    check_memory(case, o, &res, volume_opts.as_ref())?;
+    check_memory(case, iliacs, o, &res, volume_opts.as_ref())?;
     let mut warnings = Vec::new();
     let model = crate::accuracy::sample(case, o, &res, tol, &mut warnings)?;
     let t_sample = t0.elapsed();

@@ -310,7 +310,7 @@ impl<'a> Block<'a> {
                 offs.push(offsets[b]);
             }
         }
-        let carried = crate::walls::offsets(lumen, &grid.points, &offs[1..]);
+        let carried = crate::walls::offsets(lumen, &grid.points, &grid.exact_normals, &offs[1..]);
         let mut points = Vec::with_capacity(grid.points.len() * offs.len());
         for (i, p) in grid.points.iter().enumerate() {
             points.push(*p);

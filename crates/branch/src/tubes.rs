@@ -36,6 +36,9 @@ pub struct Tube {
 #[derive(Clone, Debug)]
 pub struct Grid {
     pub points: Vec<DVec3>,
+    /// The exact normal of each point on a straight iliac's circle (`None` elsewhere): the
+    /// walls there are radial offsets, with no need to evaluate the lumen.
+    pub exact_normals: Vec<Option<DVec3>>,
     pub tubes: [Tube; 3],
     /// The daughters' outlet frames: centre, e1, e2 (e1 x e2 = the daughter's direction); ring
     /// point j of the outlet ring is centre + r (cos 2 pi j / n e1 + sin 2 pi j / n e2).
@@ -169,10 +172,12 @@ pub fn build(lumen: &Lumen, layout: &Layout, joint: &[DVec3]) -> Result<Grid, Gr
     let aorta = blend_tube(lumen, layout, &mut points, &joint_ring, &roof_a, &pos)?;
     let mut daughters = Vec::new();
     let mut outlets = Vec::new();
+    let mut circles = Vec::new();
     for (i, roof) in [roof_l, roof_r].into_iter().enumerate() {
         let s1 = layout.straight_from[i];
         let first = points.len();
         points.extend((0..n).map(|j| layout.circle(i, s1, j)));
+        circles.push((first, i));
         let straight: Vec<Node> = (first..first + n).map(Node::New).collect();
         let mut tube = blend_tube(lumen, layout, &mut points, &roof, &straight, &pos)?;
         let rest = layout.lengths[i] - s1;
@@ -181,6 +186,7 @@ pub fn build(lumen: &Lumen, layout: &Layout, joint: &[DVec3]) -> Result<Grid, Gr
             let s = s1 + rest * k as f64 / m as f64;
             let first = points.len();
             points.extend((0..n).map(|j| layout.circle(i, s, j)));
+            circles.push((first, i));
             tube.rings.push((first..first + n).map(Node::New).collect());
         }
         let (e1, e2) = layout.daughter_frame(i);
@@ -188,7 +194,15 @@ pub fn build(lumen: &Lumen, layout: &Layout, joint: &[DVec3]) -> Result<Grid, Gr
         daughters.push(tube);
     }
     let [l, r]: [Tube; 2] = daughters.try_into().map_err(|_| GridError("two daughters".into()))?;
-    Ok(Grid { points, tubes: [aorta, l, r], outlets: [outlets[0], outlets[1]] })
+    let mut exact_normals = vec![None; points.len()];
+    for (first, i) in circles {
+        let (e1, e2) = layout.daughter_frame(i);
+        for j in 0..n {
+            let (sn, cs) = layout.ray_angle(j).sin_cos();
+            exact_normals[first + j] = Some(cs * e1 + sn * e2);
+        }
+    }
+    Ok(Grid { points, exact_normals, tubes: [aorta, l, r], outlets: [outlets[0], outlets[1]] })
 }
 
 /// The interior points of the arc in the half-plane of unit direction `b`: rays from the

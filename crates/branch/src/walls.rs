@@ -18,9 +18,17 @@ const STEPS_PER_RADIUS: f64 = 4.0;
 const MIN_STEPS: usize = 2;
 
 /// Every point carried to each thickness of `levels` (increasing, positive), as
-/// `out[i * levels.len() + l]`.
-pub fn offsets(lumen: &Lumen, points: &[DVec3], levels: &[f64]) -> Vec<DVec3> {
-    points.par_iter().flat_map_iter(|&p| carry(lumen, p, levels)).collect()
+/// `out[i * levels.len() + l]`; a point with a known exact normal (a straight iliac's circle)
+/// moves along it.
+pub fn offsets(lumen: &Lumen, points: &[DVec3], exact: &[Option<DVec3>], levels: &[f64]) -> Vec<DVec3> {
+    points
+        .par_iter()
+        .zip(exact)
+        .flat_map_iter(|(&p, n)| match n {
+            Some(n) => levels.iter().map(|&t| p + t * *n).collect(),
+            None => carry(lumen, p, levels),
+        })
+        .collect()
 }
 
 /// One point carried to every thickness.
