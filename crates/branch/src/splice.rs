@@ -83,8 +83,8 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
     let joint: Vec<DVec3> = (0..n).map(|j| model.positions()[model.vid(k_joint, 0, j) as usize]).collect();
     let grid = tubes::build(&lumen, &layout, &joint).map_err(|e| BranchError::Geometry(e.0))?;
     let block = Block::new(model, &lumen, &grid, &offsets, k_joint)?;
-    let mut branched = block.assemble(model)?;
-    branched.summary = Summary {
+    let (positions, regions) = block.assemble(model)?;
+    let summary = Summary {
         point,
         directions,
         aorta_tangent: frame.tangent,
@@ -98,6 +98,7 @@ pub fn attach(model: &Model, iliacs: &Iliacs, edge_length: f64) -> Result<Branch
         turn_length: lumen.turn_length,
         rings: [0, 1, 2].map(|t| grid.tubes[t].rings.len()),
     };
+    let branched = Branched { positions, regions, summary };
     block.check_offsets(model)?;
     check(&branched)?;
     Ok(branched)
@@ -357,7 +358,7 @@ impl<'a> Block<'a> {
     }
 
     /// The whole branched model: the sweep's triangles up to the joint and the block's.
-    fn assemble(&self, model: &Model) -> Result<Branched, BranchError> {
+    fn assemble(&self, model: &Model) -> Result<(Vec<DVec3>, Vec<BranchedRegion>), BranchError> {
         let tags: Vec<FaceTag> = (0..self.distinct.len())
             .map(|b| model.stack().boundary_tag(b))
             .collect::<Result<_, _>>()
@@ -400,8 +401,7 @@ impl<'a> Block<'a> {
             }
             regions.push(BranchedRegion { region: surface.region, triangles, face_ids, junction_from });
         }
-        let (positions, regions) = compact(positions, regions);
-        Ok(Branched { positions, regions, summary: placeholder_summary() })
+        Ok(compact(positions, regions))
     }
 
     /// Which pool vertices of the sweep the branched model keeps: grid vertices of rings up to
@@ -505,23 +505,6 @@ fn side_name(i: usize) -> &'static str {
         "left"
     } else {
         "right"
-    }
-}
-
-fn placeholder_summary() -> Summary {
-    Summary {
-        point: DVec3::ZERO,
-        directions: [DVec3::ZERO; 2],
-        aorta_tangent: DVec3::ZERO,
-        radii: [0.0; 2],
-        lengths: [0.0; 2],
-        joint_s: 0.0,
-        aorta_radius: 0.0,
-        straight_from: [0.0; 2],
-        wall_thickness: 0.0,
-        crotch_radius: 0.0,
-        turn_length: 0.0,
-        rings: [0; 3],
     }
 }
 
