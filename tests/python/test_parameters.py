@@ -49,7 +49,8 @@ def sample(name: str, annotation: str):
     literal = re.search(r"Literal\[['\"]([^'\"]+)", annotation)
     if literal:
         return literal.group(1)
-    return {"float": 1.0, "int": 2, "bool": True, "str": "title", "Sequence[str]": ["stl"]}[annotation]
+    return {"float": 1.0, "int": 2, "bool": True, "str": "title", "Sequence[str]": ["stl"],
+            "Union[bool, Dict[str, float]]": True}[annotation]
 
 
 @pytest.mark.parametrize("mode", ["idealized", "patient"])
@@ -62,6 +63,10 @@ def test_library_accepts_every_keyword(mode):
         fields = {**base, name: sample(name, annotation)}
         if name == "formats":
             fields["volume"] = "tet4"
+        # The iliac keywords are the CLI's flat flags; idealized() gathers them into the
+        # request's `iliacs` object, and they need iliacs=True as the CLI needs --iliacs.
+        if name in aneumesh._ILIAC_KEYS:
+            fields = aneumesh._iliacs({**fields, "iliacs": True})
         try:
             _native.Request.from_json(aneumesh._json({"mode": mode, **fields}))
         except ValueError as err:
@@ -83,4 +88,5 @@ def test_idealized_fields_are_the_librarys():
         aneumesh.idealized(no_such_field=1)
     listed = set(re.findall(r"`([A-Za-z_]+)`", str(err.value).split("expected one of", 1)[1]))
     common = set(stub_params("sections")) - {"config"}
-    assert listed == set(stub_params("idealized")) - common - {"config"}
+    flat = set(aneumesh._ILIAC_KEYS)   # gathered into `iliacs` by idealized() itself
+    assert listed == set(stub_params("idealized")) - common - {"config"} - flat
