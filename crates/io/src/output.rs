@@ -653,6 +653,10 @@ impl RunDir {
         }
         for (name, bytes) in &files.files {
             let p = self.staging.join(name);
+            // Each file is written under the staging list's lock: a signal handler that has
+            // taken it (and keeps it) is never racing a write into the folder it removes, which
+            // could otherwise leave a file behind in it after its last attempt.
+            let _writing = staged();
             create_parent(&p)
                 .and_then(|_| write_new(&p, bytes))
                 .map_err(|e| with_context(e, format!("cannot write {}", p.display())))?;
